@@ -31,7 +31,8 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks import _pie  # noqa: E402
-from benchmarks._report import markdown_table, write_results, write_section  # noqa: E402
+from benchmarks._report import (markdown_table, write_figure, write_results,  # noqa: E402
+                                write_section)
 from estimators import BoxTrajectoryRegressor, ConstantVelocity, VRUNetEstimator  # noqa: E402
 from vrufeat.datasets import load_jaad  # noqa: E402
 from vrufeat.metrics import trajectory_errors  # noqa: E402
@@ -51,29 +52,36 @@ TRAIN_STRIDE = 2
 VEHICLE = ("stopped", "moving slow", "moving fast", "decelerating", "accelerating")
 HEIGHT_BINS = (0, 50, 100, 200, np.inf)
 #: VRUNet's CPU settings (DESIGN: the paper's 500 epochs at lr 1e-5 take days here).
-VRUNET_CPU = dict(tasks=(), filters=64, hidden=64, lr=1e-3, batch_size=64,
-                  lr_schedule="step", lr_step=1, lr_gamma=0.5, random_state=0)
+VRUNET_CPU = dict(filters=64, hidden=64, lr=1e-3, batch_size=64, lr_schedule="cosine",
+                  random_state=0)
+VRUNET_EPOCHS = 8
+#: The action heads of the multi-task row (the labels JAAD has for every pedestrian).
+MULTI_TASKS = ("gait", "attention", "crossing")
+#: Test windows drawn in the example-paths figure.
+N_EXAMPLES = 8
 
 
 def candidates(quick, dataset="jaad"):
     """``(row name, inputs, estimator)``, fitted in parallel (VRUNet first: the longest)."""
-    vr = {**VRUNET_CPU, "max_epochs": 1 if quick else 3}
+    vr = {**VRUNET_CPU, "max_epochs": 1 if quick else VRUNET_EPOCHS}
     bt = {"max_epochs": 2, "random_state": 0} if quick else {"random_state": 0}
+    multi = f"VRUNet multi-task ({', '.join(MULTI_TASKS)} heads)"
     if dataset == "pie":  # no ego action in PIE; its OBD speed instead
-        return [
-            ("VRUNet trajectory head", "box", VRUNetEstimator(modalities=("box",), **vr)),
-            ("VRUNet trajectory head", "box + context (traffic objects, ego speed)",
-             VRUNetEstimator(modalities=("box", "context"), ego_speed=True, **vr)),
-            ("BoxTrajectoryRegressor", "box", BoxTrajectoryRegressor(ego_column=None, **bt)),
-            ("BoxTrajectoryRegressor", "box + ego speed",
-             BoxTrajectoryRegressor(ego_column=None, ego_speed=True, **bt)),
-        ]
+        context = "box + context (traffic objects, ego speed)"
+        vr_context = dict(modalities=("box", "context"), ego_speed=True, **vr)
+        bt_ego = ("box + ego speed", BoxTrajectoryRegressor(ego_column=None, ego_speed=True,
+                                                            **bt))
+    else:
+        context = "box + context (scene, ego action)"
+        vr_context = dict(modalities=("box", "context"), **vr)
+        bt_ego = ("box + ego action", BoxTrajectoryRegressor(**bt))
     return [
-        ("VRUNet trajectory head", "box", VRUNetEstimator(modalities=("box",), **vr)),
-        ("VRUNet trajectory head", "box + context (scene, ego action)",
-         VRUNetEstimator(modalities=("box", "context"), **vr)),
+        ("VRUNet trajectory head", "box",
+         VRUNetEstimator(modalities=("box",), tasks=(), **vr)),
+        ("VRUNet trajectory head", context, VRUNetEstimator(tasks=(), **vr_context)),
+        (multi, context, VRUNetEstimator(tasks=MULTI_TASKS, **vr_context)),
         ("BoxTrajectoryRegressor", "box", BoxTrajectoryRegressor(ego_column=None, **bt)),
-        ("BoxTrajectoryRegressor", "box + ego action", BoxTrajectoryRegressor(**bt)),
+        ("BoxTrajectoryRegressor", *bt_ego),
     ]
 
 
@@ -109,6 +117,63 @@ def breakdown(model, ws, name):
         rows.append({"model": name, "group": group, "value": value, "n": int(mask.sum()),
                      "mse_1.5": e["mse_1.5"], "cf_mse": e["cf_mse"]})
     return rows
+
+
+def draw_horizon(curves):
+    """Figure: test MSE (squared pixels, over the corners) at each predicted frame, per model."""
+    def draw(fig):
+        ax = fig.subplots()
+        for label, curve in curves.items():
+            ax.plot(np.arange(1, len(curve) + 1) / 30, curve, label=label)
+        ax.set(xlabel="time after the last observed frame (s)", yscale="log",
+               ylabel="MSE (px²)", title="Trajectory error against the horizon (test)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize="small")
+    return draw
+
+
+def example_windows(ws, n, rng):
+    """``n`` test windows of distinct videos whose pedestrian moves at least 60 px."""
+    centre = lambda b: (b[..., :2] + b[..., 2:]) / 2  # noqa: E731
+    moved = np.linalg.norm(centre(ws.y["trajectory"][:, -1]) - centre(ws.X["box"][:, -1]),
+                           axis=1)
+    chosen, videos = [], set()
+    for i in rng.permutation(np.flatnonzero(moved >= 60)):
+        if ws.groups[i] not in videos:
+            videos.add(ws.groups[i])
+            chosen.append(int(i))
+        if len(chosen) == n:
+            break
+    return np.array(chosen)
+
+
+def draw_paths(ws, index, predictions):
+    """Figure: observed, true and predicted paths of some windows on a blank 1920x1080 frame."""
+    from matplotlib.patches import Rectangle
+
+    def centres(b):
+        return (b[..., :2] + b[..., 2:]) / 2
+
+    def draw(fig):
+        ax = fig.subplots()
+        styles = [("C2", "-"), ("C0", "-"), ("C1", "--"), ("0.5", ":")]
+        for k, i in enumerate(index):
+            obs, true = ws.X["box"][i], ws.y["trajectory"][i]
+            ax.plot(*centres(obs).T, "k-", lw=1.5, label="observed" if k == 0 else None)
+            x1, y1, x2, y2 = obs[-1]
+            ax.add_patch(Rectangle((x1, y1), x2 - x1, y2 - y1, fill=False, ec="k", lw=0.8))
+            paths = [("true", true)] + [(name, p[i]) for name, p in predictions.items()]
+            for (name, path), (colour, style) in zip(paths, styles):
+                ax.plot(*centres(path).T, color=colour, ls=style, lw=1.2,
+                        label=name if k == 0 else None)
+                x1, y1, x2, y2 = path[-1]
+                ax.add_patch(Rectangle((x1, y1), x2 - x1, y2 - y1, fill=False, ec=colour,
+                                       ls=style, lw=0.8))
+        ax.set(xlim=(0, 1920), ylim=(1080, 0), aspect="equal", xlabel="x (px)",
+               ylabel="y (px)", title="Box centres over 0.5 s observed and 1.5 s predicted; "
+                                      "boxes at the last observed and last predicted frame")
+        ax.legend(fontsize="small", loc="lower right")
+    return draw
 
 
 def main(argv=None):
@@ -162,22 +227,50 @@ def main(argv=None):
     models += [(name, inputs, est, wall) for (name, inputs, _), (est, wall)
                in zip(specs, fitted)]
 
-    rows = []
+    rows, predictions = [], []
     for name, inputs, model, wall in models:
+        pred = model.predict_trajectory(test.X)
+        predictions.append(pred)
         row = {"model": name, "inputs": inputs, "fit_s": wall}
-        row.update(errors_of(model, test))
+        row.update(trajectory_errors(test.y["trajectory"], pred))
         row.update({f"val_{k}": v for k, v in errors_of(model, val).items()})
+        row["mse_per_frame"] = np.square(pred - test.y["trajectory"]).mean(axis=(0, 2)).tolist()
         rows.append(row)
-        print({k: (round(v) if isinstance(v, float) else v) for k, v in row.items()},
-              flush=True)
+        print({k: (round(v) if isinstance(v, float) else v) for k, v in row.items()
+               if k != "mse_per_frame"}, flush=True)
     best = min(range(1, len(rows)), key=lambda i: rows[i]["val_mse_1.5"])
     rows[best]["selected_on_val"] = True
     label = f"{rows[best]['model']} ({rows[best]['inputs']})"
     details = (breakdown(models[best][2], test, label)
                + breakdown(cv, test, rows[0]["model"]))
+    single, multi = (next(i for i, r in enumerate(rows) if r["model"].startswith(prefix)
+                          and r["inputs"] != "box") for prefix in ("VRUNet trajectory",
+                                                                    "VRUNet multi"))
+    vrunet = min((i for i, r in enumerate(rows) if r["model"].startswith("VRUNet")),
+                 key=lambda i: rows[i]["val_mse_1.5"])
+    dedicated = min((i for i, r in enumerate(rows) if r["model"].startswith("BoxTraj")),
+                    key=lambda i: rows[i]["val_mse_1.5"])
+    effect = (f"Multi-task effect ({rows[multi]['inputs']}; test MSE_1.5 / CF_MSE): "
+              f"trajectory head alone {rows[single]['mse_1.5']:.0f} / "
+              f"{rows[single]['cf_mse']:.0f}, with the {', '.join(MULTI_TASKS)} heads "
+              f"{rows[multi]['mse_1.5']:.0f} / {rows[multi]['cf_mse']:.0f} "
+              f"({rows[multi]['mse_1.5'] / rows[single]['mse_1.5']:.3f}x).")
+    shown = {0: "constant velocity", vrunet: f"{rows[vrunet]['model']} ({rows[vrunet]['inputs']})",
+             dedicated: f"BoxTrajectoryRegressor ({rows[dedicated]['inputs']})"}
     wall = time.perf_counter() - start
 
     columns = ["model", "inputs", *METRICS, "val_mse_1.5", "fit_s"]
+    figures = "" if args.quick else "\n\n".join([
+        write_figure(name, "horizon", draw_horizon(
+            {f"{r['model']} ({r['inputs']})": r["mse_per_frame"] for r in rows}),
+            "Test MSE at each predicted frame (log scale), every model", size=(8.0, 4.5)),
+        write_figure(name, "paths", draw_paths(
+            test, example_windows(test, N_EXAMPLES, np.random.default_rng(0)),
+            {shown[i]: predictions[i] for i in (vrunet, dedicated, 0)}),
+            f"{N_EXAMPLES} test windows of different videos (seeded draw among pedestrians "
+            "moving >= 60 px): observed centres (black), true future (green), the best "
+            "VRUNet on val (blue), the best BoxTrajectoryRegressor on val (orange dashed), "
+            "constant velocity (grey dotted)", size=(9.6, 5.8))])
     fmt = {c: "{:.0f}" for c in (*METRICS, "val_mse_1.5", "fit_s")}
     table = markdown_table(published + rows, columns, fmt)
     detail_table = markdown_table(details, ["model", "group", "value", "n", "mse_frame",
@@ -189,10 +282,10 @@ def main(argv=None):
           f"{len(test)} windows (stride 7), val {len(val)}, train {len(train)} (stride "
           f"{TRAIN_STRIDE}). Squared pixels; test columns, then `val_mse_1.5` (the "
           f"selection criterion). Selected on val: **{label}**. "
-          f"{GOAL if args.dataset == 'jaad' else ''}\n\n{table}\n\n"
+          f"{GOAL if args.dataset == 'jaad' else ''}\n\n{table}\n\n{effect}\n\n"
           f"Where the error comes from (test; MSE over the corners at single frames, and the "
           f"errors per ego-vehicle action at the last observed frame and per box height "
-          f"there):\n\n{detail_table}\n")
+          f"there):\n\n{detail_table}\n\n{figures}\n")
     print(md)
     if args.quick:
         return

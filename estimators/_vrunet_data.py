@@ -1,4 +1,4 @@
-"""Input data of VRUNetEstimator: its batch dataset and the distinct scene windows."""
+"""Input data of VRUNetEstimator: box features, its batch dataset, the distinct scene windows."""
 
 import hashlib
 
@@ -6,6 +6,80 @@ import numpy as np
 import torch
 
 from ._base import BatchDataset, _as_tensors
+
+
+#: Box features whose sign flips in a mirrored window (x of boxes relative to the last box,
+#: x of frame differences, centre x relative to the image centre): never mean-centred.
+_MIRROR_SIGNED = [0, 2, 4, 6, 8]
+#: Pairs that swap in a mirrored window: standardised with one shared scale.
+_MIRROR_PAIRS = [(0, 2), (4, 6)]
+
+
+def box_features(box, image_size):
+    """VRUNet's 12 box features per frame of observed boxes ``(n, T, 4)`` in pixels.
+
+    The boxes relative to the last observed box and their frame-to-frame
+    differences, both divided by the last box's height (near and far
+    pedestrians look alike), then the centre of each box relative to the
+    image centre and its size, as fractions of the image. Mirroring a window
+    left-right mirrors these features as
+    :func:`estimators.nn.mirror.mirror_box_features` does.
+
+    Parameters
+    ----------
+    box : ndarray of shape (n, T, 4)
+        Boxes x1, y1, x2, y2 in pixels.
+    image_size : tuple of int
+        Width and height of the frames.
+
+    Returns
+    -------
+    ndarray of shape (n, T, 12)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from estimators._vrunet_data import box_features
+    >>> box = np.array([[[900., 500., 960., 600.], [910., 500., 970., 600.]]])
+    >>> box_features(box, (1920, 1080))[0, 0, :4].tolist()  # 0.1 heights left of the last
+    [-0.1, 0.0, -0.1, 0.0]
+    """
+    width, height = image_size
+    last = box[:, -1:]
+    h = np.maximum(last[..., 3:] - last[..., 1:2], 1.0)
+    rel = (box - last) / h
+    vel = np.diff(box, axis=1, prepend=box[:, :1]) / h
+    pos = np.stack([(box[..., 0] + box[..., 2]) / (2 * width) - 0.5,
+                    (box[..., 1] + box[..., 3]) / (2 * height) - 0.5,
+                    (box[..., 2] - box[..., 0]) / width,
+                    (box[..., 3] - box[..., 1]) / height], axis=-1)
+    return np.concatenate([rel, vel, pos], axis=2)
+
+
+def mirror_standardisation(feats):
+    """Mean and scale of :func:`box_features` that commute with mirroring.
+
+    Features whose sign flips in a mirrored window keep mean 0 and take their
+    root mean square as scale; x1 and x2 share one scale. Standardised
+    features of a mirrored window are then the mirrored standardised ones.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from estimators._vrunet_data import mirror_standardisation
+    >>> mean, scale = mirror_standardisation(np.random.default_rng(0).normal(1, 2, (50, 4, 12)))
+    >>> float(mean[0]), bool(scale[0] == scale[2]), mean.shape
+    (0.0, True, (12,))
+    """
+    flat = feats.reshape(-1, feats.shape[-1])
+    mean = flat.mean(axis=0)
+    scale = flat.std(axis=0)
+    mean[_MIRROR_SIGNED] = 0.0
+    rms = np.sqrt(np.mean(np.square(flat), axis=0))
+    scale[_MIRROR_SIGNED] = rms[_MIRROR_SIGNED]
+    for a, b in _MIRROR_PAIRS:
+        scale[[a, b]] = np.sqrt((rms[a] ** 2 + rms[b] ** 2) / 2)
+    return mean, scale + 1e-6
 
 
 class VRUNetDataset(BatchDataset):

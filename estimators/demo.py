@@ -45,9 +45,6 @@ def run(stride=5, max_epochs=30, random_state=0):
     -------
     rows : list of dict
         One row per model: ``model``, ``task``, ``inputs``, ``metric``, ``value``.
-
-    Examples
-    --------
     vrunet : VRUNetEstimator
         The fitted multi-task model (boxes and context).
     n_train, n_test : int

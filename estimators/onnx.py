@@ -89,6 +89,8 @@ def export_onnx(estimator, path, opset=17):
     if not path.parent.is_dir():
         raise FileNotFoundError(f"folder of the ONNX file does not exist: {path.parent}")
     names = [m for m in _INPUTS if m in estimator.modalities_]
+    if estimator.horizon_:
+        names.append("traj_scale")
     example = _example_inputs(estimator, names)
     module = estimator.net_.module_
     graph = _Graph(module, names).to("cpu").eval()
@@ -116,7 +118,8 @@ def export_onnx(estimator, path, opset=17):
 def _example_inputs(estimator, names):
     """Zero inputs of two windows, shaped as the fitted module takes them."""
     module, T = estimator.net_.module_, estimator.obs_len_
-    shapes = {"box": (2, T, 8), "pose": (2, T, 17, 3)}
+    shapes = {"box": (2, T, len(estimator.box_mean_)), "pose": (2, T, 17, 3),
+              "traj_scale": (2,)}
     if "scene" in names:
         conv = next(m for m in module.encoders["scene"].modules()
                     if isinstance(m, torch.nn.Conv2d))

@@ -11,6 +11,7 @@ from sklearn.base import BaseEstimator, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
+from vrufeat.augment import FLIP_ORIENTATION
 from vrufeat.boxes import box_centres
 from vrufeat.metrics import N_CLASSES, TASKS, known_labels, task_average_precision
 from vrufeat.scene import SceneMaskEncoder
@@ -19,7 +20,8 @@ from ._base import BaseNetEstimator
 from ._checkpoint import checkpoint_callbacks, fit_key, train_resuming
 from ._ego import ego_speed
 from ._validation import check_boxes, check_future, get_entry
-from ._vrunet_data import VRUNetDataset, _distinct_windows
+from ._vrunet_data import (VRUNetDataset, _distinct_windows, box_features,
+                           mirror_standardisation)
 from .trajectory import one_hot, poly3_smooth
 from .nn.vrunet import MODALITIES, VRUNetLoss, VRUNetModule
 
@@ -39,9 +41,12 @@ class VRUNetEstimator(BaseNetEstimator):
     of their task's cross-entropy). See :class:`~estimators.nn.vrunet.VRUNetModule`
     for the layers.
 
-    Input preparation: boxes are divided by ``image_size`` and, with their
-    frame-to-frame differences, standardised with statistics of the training
-    windows; keypoints are divided by ``image_size`` (missing ones, visibility
+    Input preparation: each frame's box becomes 12 features
+    (:func:`estimators._vrunet_data.box_features`: the box relative to the
+    last observed one and its frame-to-frame difference, in units of the last
+    box's height, and its place and size in the image), standardised with
+    statistics of the training windows in a way that commutes with mirroring;
+    keypoints are divided by ``image_size`` (missing ones, visibility
     0, become zeros); scene masks ``(n, T, H, W)`` become their mean one-hot
     mask at ``scene_size`` with ``vrufeat.scene.SceneMaskEncoder``, computed
     once per distinct window (the pedestrians of one frame share it) and
@@ -50,7 +55,14 @@ class VRUNetEstimator(BaseNetEstimator):
     its own; codes unseen in fit encode as zeros): the information of
     ``vrufeat.scene.SceneContextEncoder`` with the vehicle's action, without
     its NaN for unknown values. Trajectory targets are the pixel offsets of the future boxes from
-    the last observed box, divided by their root mean square in training.
+    the last observed box, divided by their root mean square in training; the
+    network predicts them in units of the last box's height.
+
+    Training mirrors a random half of every batch left-right (``flip``:
+    boxes, keypoints, scene masks, orientation's left and right, the future
+    boxes), and prediction averages each window's outputs with the
+    mirrored-back outputs of its mirror (``flip_average``), as
+    :class:`~estimators.BoxTrajectoryRegressor` does.
 
     Parameters
     ----------
@@ -69,11 +81,12 @@ class VRUNetEstimator(BaseNetEstimator):
         Windows per batch (the paper's).
     max_epochs : int, default=500
         Epochs at most (the paper's).
-    lr_schedule : {"plateau", "step"} or None, default="plateau"
+    lr_schedule : {"plateau", "step", "cosine"} or None, default="plateau"
         The paper's "adaptive step change": multiply the learning rate by
         ``lr_gamma`` when the loss (validation loss with early stopping) has
         not improved for ``lr_step`` epochs (``"plateau"``), or every
-        ``lr_step`` epochs (``"step"``).
+        ``lr_step`` epochs (``"step"``); or anneal it to 0 over
+        ``max_epochs`` on a cosine (``"cosine"``).
     lr_step : int, default=20
         Epochs of the schedule (patience or period).
     lr_gamma : float, default=0.5
@@ -118,6 +131,11 @@ class VRUNetEstimator(BaseNetEstimator):
         Dropout in the fully connected layers.
     image_size : tuple of int, default=(1920, 1080)
         Width and height of the frames, to normalise boxes and keypoints.
+    flip : bool, default=True
+        Horizontal-flip augmentation of the training batches.
+    flip_average : bool, default=True
+        Average predictions over each window and its mirror (twice the
+        forward work of a prediction).
     early_stopping : bool, default=False
         Hold out ``validation_fraction`` of the windows; stop after
         ``patience`` epochs without a better validation loss and restore the
@@ -198,7 +216,7 @@ class VRUNetEstimator(BaseNetEstimator):
         "modalities": [tuple, list],
         "tasks": [tuple, list],
         "traj_target": [StrOptions({"box", "centre"})],
-        "lr_schedule": [StrOptions({"plateau", "step"}), None],
+        "lr_schedule": [StrOptions({"plateau", "step", "cosine"}), None],
         "lr_step": [Interval(Integral, 1, None, closed="left")],
         "lr_gamma": [Interval(Real, 0, 1, closed="right")],
         "task_weights": [dict, None],
@@ -218,6 +236,8 @@ class VRUNetEstimator(BaseNetEstimator):
         "head_hidden": [Interval(Integral, 1, None, closed="left")],
         "dropout": [Interval(Real, 0, 1, closed="left")],
         "image_size": [tuple, list],
+        "flip": ["boolean"],
+        "flip_average": ["boolean"],
         "checkpoint_dir": [str, os.PathLike, None],
         "inference_dtype": [StrOptions({"float32", "bfloat16"})],
     }
@@ -230,7 +250,7 @@ class VRUNetEstimator(BaseNetEstimator):
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), scene_label_map="cityscapes",
                  context_hidden=64, ego_speed=False, head_hidden=128, dropout=0.0,
-                 image_size=(1920, 1080),
+                 image_size=(1920, 1080), flip=True, flip_average=True,
                  early_stopping=False, validation_fraction=0.1, patience=10,
                  checkpoint_dir=None, inference_dtype="float32", device="cpu",
                  random_state=None, verbose=0):
@@ -260,6 +280,8 @@ class VRUNetEstimator(BaseNetEstimator):
         self.head_hidden = head_hidden
         self.dropout = dropout
         self.image_size = image_size
+        self.flip = flip
+        self.flip_average = flip_average
         self.early_stopping = early_stopping
         self.validation_fraction = validation_fraction
         self.patience = patience
@@ -324,18 +346,15 @@ class VRUNetEstimator(BaseNetEstimator):
             get_entry(X, key, self)
         if reset:
             self.input_shapes_ = {}
-        scale = np.array(self.image_size * 2, dtype=np.float64)
         inputs, last_box = {}, None
         n_frames = set()
         if need_box:
             box = check_boxes(X, self)
             self._entry(X, "box", reset, 3)
             last_box = box[:, -1]
-            norm = box / scale
-            feats = np.concatenate([norm, np.diff(norm, axis=1, prepend=norm[:, :1])], axis=2)
+            feats = box_features(box, self.image_size)
             if reset:
-                self.box_mean_ = feats.mean(axis=(0, 1))
-                self.box_std_ = feats.std(axis=(0, 1)) + 1e-6
+                self.box_mean_, self.box_std_ = mirror_standardisation(feats)
             inputs["box"] = ((feats - self.box_mean_) / self.box_std_).astype(np.float32)
             n_frames.add(box.shape[1])
         if "pose" in self.modalities_:
@@ -373,6 +392,8 @@ class VRUNetEstimator(BaseNetEstimator):
             raise ValueError("the entries of X disagree on the number of windows or frames")
         if reset:
             self.obs_len_ = n_frames.pop()
+        else:  # fit adds it once the targets have set the scale
+            self._add_traj_scale(inputs, last_box)
         return inputs, last_box
 
     def _scene_encoder(self):
@@ -408,6 +429,12 @@ class VRUNetEstimator(BaseNetEstimator):
                                  f"y['trajectory'] has {self.horizon_}")
             targets["trajectory"] = (offsets / self.traj_scale_).astype(np.float32)
         return targets
+
+    def _add_traj_scale(self, inputs, last_box):
+        """Add the last box heights in units of the trajectory targets (trajectory head only)."""
+        if self.horizon_:
+            height = np.maximum(last_box[:, 3] - last_box[:, 1], 1.0)
+            inputs["traj_scale"] = (height / self.traj_scale_).astype(np.float32)
 
     def _offsets(self, future, last_box):
         if self.traj_target == "centre":
@@ -448,6 +475,7 @@ class VRUNetEstimator(BaseNetEstimator):
                                          need_box="box" in self.modalities_ or wants_traj)
         n = len(inputs["scene_id" if "scene_id" in inputs else next(iter(inputs))])
         targets = self._targets(y, n, last_box)
+        self._add_traj_scale(inputs, last_box)
         if not self.tasks_ and not self.horizon_:
             raise ValueError("nothing to learn: tasks=() and no y['trajectory'] "
                              "(or traj_weight=0)")
@@ -468,14 +496,17 @@ class VRUNetEstimator(BaseNetEstimator):
 
     def _module_params(self, X, y):
         return VRUNetModule, dict(
-            modalities=self.modalities_, box_features=X["box"].shape[2] if "box" in X else 8,
+            modalities=self.modalities_, box_features=X["box"].shape[2] if "box" in X else 12,
             context_features=X["context"].shape[2] if "context" in X else 0,
             n_classes=tuple(N_CLASSES[t] for t in self.tasks_), horizon=self.horizon_,
             traj_dim=2 if self.traj_target == "centre" else 4, filters=self.filters,
             stride=self.stride, hidden=self.hidden, lstm_layers=self.lstm_layers,
             scene_size=tuple(self.scene_size), scene_filters=tuple(self.scene_filters),
             scene_fc=tuple(self.scene_fc), context_hidden=self.context_hidden,
-            head_hidden=self.head_hidden, dropout=self.dropout)
+            head_hidden=self.head_hidden, dropout=self.dropout, flip=self.flip,
+            flip_average=self.flip_average,
+            mirror_classes=tuple(tuple(FLIP_ORIENTATION.tolist()) if t == "orientation"
+                                 else None for t in self.tasks_))
 
     def _criterion_params(self, y):
         weights = [float((self.task_weights or {}).get(t, 1.0)) for t in self.tasks_]
@@ -513,6 +544,9 @@ class VRUNetEstimator(BaseNetEstimator):
         elif self.lr_schedule == "step":
             callbacks.append(("lr_scheduler", LRScheduler(
                 "StepLR", step_size=self.lr_step, gamma=self.lr_gamma)))
+        elif self.lr_schedule == "cosine":
+            callbacks.append(("lr_scheduler", LRScheduler(
+                "CosineAnnealingLR", T_max=self.max_epochs)))
         if self.verbose >= 2:
             callbacks.append(("progress", ProgressBar()))
         self.checkpoint_path_ = None

@@ -14,7 +14,7 @@ from sklearn.preprocessing import FunctionTransformer
 
 from estimators import BoxTrajectoryRegressor, ConstantVelocity
 from vrufeat.boxes import mirror_boxes
-from estimators.nn.trajectory import _mirror
+from estimators.nn.mirror import mirror_box_groups
 from vrufeat.metrics import make_task_scorer, trajectory_errors
 
 
@@ -114,9 +114,11 @@ def test_box_features_of_a_mirrored_window_are_the_mirrored_features():
     model = BoxTrajectoryRegressor(hidden=8, max_epochs=1, random_state=0).fit(X, y)
     a = model._inputs(X, X["box"].astype(float), reset=False)
     b = model._inputs(X, mirror_boxes(X["box"], 1920), reset=False)
-    assert np.allclose(_mirror(torch.from_numpy(a["seq"])).numpy(), b["seq"], atol=1e-5)
+    assert np.allclose(mirror_box_groups(torch.from_numpy(a["seq"])).numpy(), b["seq"],
+                       atol=1e-5)
     assert np.allclose(a["pos"] * [-1, 1, 1, 1], b["pos"], atol=1e-6)
-    assert torch.equal(_mirror(_mirror(torch.from_numpy(a["seq"]))), torch.from_numpy(a["seq"]))
+    seq = torch.from_numpy(a["seq"])
+    assert torch.equal(mirror_box_groups(mirror_box_groups(seq)), seq)
 
 
 @pytest.mark.parametrize("X, params, match", [

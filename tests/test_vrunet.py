@@ -12,8 +12,11 @@ from sklearn.model_selection import GridSearchCV, GroupKFold
 
 from estimators import VRUNetEstimator
 from estimators.trajectory import poly3_smooth
+from estimators.nn.mirror import mirror_trajectory
 from estimators.nn.vrunet import VRUNetLoss, VRUNetModule
 from estimators._vrunet_data import VRUNetDataset, _distinct_windows
+from vrufeat.augment import flip_horizontal
+from vrufeat.boxes import mirror_boxes
 from vrufeat.datasets import make_pedestrians
 from vrufeat.metrics import TASKS, make_task_scorer, trajectory_errors
 from vrufeat.windows import SlidingWindow
@@ -291,12 +294,82 @@ def test_module_shapes_with_every_modality():
     net = VRUNetModule(MODS := ("pose", "box", "scene", "context"), context_features=3,
                        filters=4, hidden=8, head_hidden=4, scene_size=(16, 24),
                        scene_filters=(4, 4, 4, 4), scene_fc=(8,), horizon=6)
-    out = net(box=torch.zeros(2, 9, 8), pose=torch.zeros(2, 9, 17, 3),
-              scene=torch.zeros(2, 5, 16, 24), context=torch.zeros(2, 9, 3))
+    out = net(box=torch.zeros(2, 9, 12), pose=torch.zeros(2, 9, 17, 3),
+              scene=torch.zeros(2, 5, 16, 24), context=torch.zeros(2, 9, 3),
+              traj_scale=torch.ones(2))
     assert net.modalities == MODS
     assert [o.shape for o in out] == [(2, 2), (2, 2), (2, 4), (2, 2), (2, 2), (2, 6, 4)]
     with pytest.raises(ValueError, match="'scene'"):
-        net(box=torch.zeros(2, 9, 8), pose=torch.zeros(2, 9, 17, 3))
+        net(box=torch.zeros(2, 9, 12), pose=torch.zeros(2, 9, 17, 3))
+    with pytest.raises(ValueError, match="traj_scale"):
+        net(box=torch.zeros(2, 9, 12), pose=torch.zeros(2, 9, 17, 3),
+            scene=torch.zeros(2, 5, 16, 24), context=torch.zeros(2, 9, 3))
+
+
+def _module_inputs(n=6, T=9):
+    g = torch.Generator().manual_seed(0)
+    pose = torch.rand(n, T, 17, 3, generator=g)
+    pose[pose[..., 2] < 0.3] = 0.0  # missing keypoints are zeros
+    return dict(box=torch.randn(n, T, 12, generator=g), pose=pose,
+                scene=torch.rand(n, 5, 16, 24, generator=g),
+                context=torch.rand(n, T, 3, generator=g),
+                traj_scale=torch.rand(n, generator=g) + 0.5)
+
+
+def _mirrored(inputs):
+    full = {"box": None, "pose": None, "scene": None, "context": None, **inputs}
+    return {**inputs, **{k: v for k, v in VRUNetModule._mirror(full).items() if k in inputs}}
+
+
+def test_flip_average_makes_the_module_mirror_equivariant():
+    net = VRUNetModule(("pose", "box", "scene", "context"), context_features=3, filters=4,
+                       hidden=8, head_hidden=4, scene_size=(16, 24),
+                       scene_filters=(4, 4, 4, 4), scene_fc=(8,), horizon=5,
+                       flip_average=True,
+                       mirror_classes=(None, None, (0, 1, 3, 2), None, None)).eval()
+    inputs = _module_inputs()
+    with torch.no_grad():
+        out, mirrored = net(**inputs), net(**_mirrored(inputs))
+    # Gait, attention, distraction, crossing are unchanged by a mirror, orientation's
+    # left and right swap, the trajectory mirrors.
+    for i in (0, 1, 3, 4):
+        torch.testing.assert_close(mirrored[i], out[i])
+    torch.testing.assert_close(mirrored[2], out[2][:, [0, 1, 3, 2]])
+    torch.testing.assert_close(mirrored[5], mirror_trajectory(out[5]))
+    net.flip_average = False
+    with torch.no_grad():
+        plain = net(**inputs)
+    assert not torch.allclose(plain[5], out[5])
+
+
+def test_flip_mirrors_a_random_half_of_a_training_batch():
+    net = VRUNetModule(("pose", "box"), filters=4, hidden=8, head_hidden=4, horizon=5,
+                       flip=True, mirror_classes=(None, None, (0, 1, 3, 2), None, None))
+    inputs = {k: v for k, v in _module_inputs(n=64).items() if k in ("pose", "box",
+                                                                     "traj_scale")}
+    torch.manual_seed(0)
+    flipped = net(**inputs)
+    net.flip = False
+    plain = net(**inputs)
+    *logits, traj = net(**_mirrored(inputs))
+    back = net._unmirror(logits, traj)
+    # Each window's outputs are its own or its mirror's, mapped back; about half mirrored.
+    same = torch.isclose(flipped[5], plain[5]).flatten(1).all(1)
+    mirror = torch.isclose(flipped[5], back[5], atol=1e-6).flatten(1).all(1)
+    assert bool((same ^ mirror).all()) and 16 < int(mirror.sum()) < 48
+    torch.testing.assert_close(flipped[2][mirror], back[2][mirror])
+
+
+def test_estimator_predictions_of_mirrored_windows_are_mirrored(windows):
+    est = VRUNetEstimator(modalities=("pose", "box"), **TINY).fit(windows.X, windows.y)
+    mirrored = flip_horizontal(windows)
+    out, back = est.predict_all(windows.X), est.predict_all(mirrored.X)
+    np.testing.assert_allclose(mirror_boxes(back["trajectory"], 1920), out["trajectory"],
+                               atol=1e-3)
+    orientation = list(est.tasks_).index("orientation")
+    np.testing.assert_allclose(back["proba"][orientation][:, [0, 1, 3, 2]],
+                               out["proba"][orientation], atol=1e-5)
+    np.testing.assert_allclose(back["proba"][0], out["proba"][0], atol=1e-5)
 
 
 def test_scene_shared_by_a_frame_is_encoded_once():

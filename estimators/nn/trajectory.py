@@ -3,12 +3,7 @@
 import torch
 from torch import nn
 
-
-def _mirror(t):
-    """Mirror box coordinates ``(..., 4k)`` (x1, y1, x2, y2 per group): x -> -x, swap x1/x2."""
-    g = t.unflatten(-1, (-1, 4))
-    g = torch.stack([-g[..., 2], g[..., 1], -g[..., 0], g[..., 3]], dim=-1)
-    return g.flatten(-2)
+from .mirror import mirror_box_groups
 
 
 class BoxTrajectoryNet(nn.Module):
@@ -88,7 +83,7 @@ class BoxTrajectoryNet(nn.Module):
         if self.training and self.flip:
             flipped = torch.rand(len(seq), device=seq.device) < 0.5
             f = flipped[:, None, None]
-            seq = torch.where(f, _mirror(seq), seq)
+            seq = torch.where(f, mirror_box_groups(seq), seq)
             pos = torch.where(flipped[:, None], pos * pos.new_tensor([-1, 1, 1, 1]), pos)
         parts = [seq] if ego is None else [seq, ego]
         frames = torch.cat(parts, dim=2)
@@ -98,5 +93,5 @@ class BoxTrajectoryNet(nn.Module):
             z = torch.cat([frames.flatten(1), pos], dim=1)
         out = self.out(self.mlp(z)).view(len(seq), self.horizon, 4)
         if flipped is not None:
-            out = torch.where(flipped[:, None, None], _mirror(out), out)
+            out = torch.where(flipped[:, None, None], mirror_box_groups(out), out)
         return out * scale[:, None, None]

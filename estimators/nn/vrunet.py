@@ -3,6 +3,7 @@
 import torch
 from torch import nn
 
+from .mirror import mirror_box_features, mirror_pose, mirror_trajectory
 from .resnet1d import MultiTaskCrossEntropy
 
 #: Input modalities of VRUNet, in the order their encodings are fused.
@@ -164,7 +165,16 @@ class VRUNetModule(nn.Module):
     initialised with the box encoder's state (or, without boxes, with a
     projection of the fused encoding) that predicts the future boxes (or
     centres) as offsets from the last observed box, accumulated from one
-    displacement per step.
+    displacement per step, in units of the last box's height (multiplied by
+    ``traj_scale``, so near and far pedestrians move alike).
+
+    With ``flip``, a random half of every training batch is mirrored
+    left-right on the way in (boxes, keypoints, scene masks; the context is
+    taken as mirror-invariant) and its outputs are mirrored back (the
+    trajectory, and the classes ``mirror_classes`` permutes, such as
+    orientation's left and right): horizontal-flip augmentation with the
+    flipped targets implied. With ``flip_average``, evaluation averages the
+    outputs of each window with the mirrored-back outputs of its mirror.
 
     Parameters
     ----------
@@ -204,23 +214,31 @@ class VRUNetModule(nn.Module):
         Hidden width of each task head.
     dropout : float, default=0.0
         Dropout in the FC layers.
+    flip : bool, default=False
+        Mirror a random half of each training batch (pedestrians sharing a
+        scene mask together).
+    flip_average : bool, default=False
+        Average each window's outputs with those of its mirror in evaluation.
+    mirror_classes : tuple of (tuple of int or None), default=None
+        Per head, the class order after a mirror (None: unchanged).
 
     Examples
     --------
     >>> import torch
     >>> from estimators.nn.vrunet import VRUNetModule
-    >>> net = VRUNetModule(("box",), filters=8, hidden=16, head_hidden=8, horizon=5)
-    >>> out = net(box=torch.zeros(3, 15, 8))
+    >>> net = VRUNetModule(("box",), box_features=12, filters=8, hidden=16, head_hidden=8,
+    ...                    horizon=5)
+    >>> out = net(box=torch.zeros(3, 15, 12), traj_scale=torch.ones(3))
     >>> [o.shape[1] for o in out[:5]], out[5].shape
     ([2, 2, 4, 2, 2], torch.Size([3, 5, 4]))
     """
 
-    def __init__(self, modalities=("pose", "box", "scene"), box_features=8,
+    def __init__(self, modalities=("pose", "box", "scene"), box_features=12,
                  context_features=0, n_classes=(2, 2, 4, 2, 2), horizon=30, traj_dim=4,
                  filters=256, stride=2, hidden=256, lstm_layers=2, scene_channels=5,
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), context_hidden=64, head_hidden=128,
-                 dropout=0.0):
+                 dropout=0.0, flip=False, flip_average=False, mirror_classes=None):
         super().__init__()
         unknown = set(modalities) - set(MODALITIES)
         if not modalities or unknown:
@@ -231,6 +249,13 @@ class VRUNetModule(nn.Module):
         self.traj_dim = traj_dim
         self.lstm_layers = lstm_layers
         self.hidden = hidden
+        self.flip = flip
+        self.flip_average = flip_average
+        perms = mirror_classes or (None,) * len(n_classes)
+        if len(perms) != len(n_classes):
+            raise ValueError(f"mirror_classes needs one entry per head ({len(n_classes)}), "
+                             f"got {len(perms)}")
+        self.mirror_classes = [None if p is None else torch.as_tensor(p) for p in perms]
         enc = {}
         if "pose" in self.modalities:
             enc["pose"] = SequenceEncoder(3, 17, filters, stride, hidden, lstm_layers, dropout)
@@ -264,18 +289,24 @@ class VRUNetModule(nn.Module):
         first.scatter_(0, inverse, torch.arange(len(scene_id), device=scene.device))
         return self.encoders["scene"](scene[first])[inverse]
 
-    def forward(self, box=None, pose=None, scene=None, context=None, scene_id=None):
+    def forward(self, box=None, pose=None, scene=None, context=None, scene_id=None,
+                traj_scale=None):
         """Return the logits of every task and the trajectory offsets.
 
         Parameters
         ----------
         box : tensor (B, T, box_features)
+            Box features (``estimators._vrunet_data.box_features``, standardised).
         pose : tensor (B, T, 17, 3)
+            Keypoints x, y in [0, 1] and visibility, zeros where missing.
         scene : tensor (B, scene_channels, H, W)
             Mean scene masks.
         context : tensor (B, T, context_features)
         scene_id : tensor (B,) of int, optional
             Windows with the same id share their scene mask.
+        traj_scale : tensor (B,), optional
+            Last box height in units of the trajectory targets (needed with
+            ``horizon > 0``).
 
         Returns
         -------
@@ -284,19 +315,65 @@ class VRUNetModule(nn.Module):
             ``(B, horizon, traj_dim)`` from the last observed box.
         """
         inputs = {"box": box, "pose": pose, "scene": scene, "context": context}
-        parts, box_state = [], None
         for m in self.modalities:
             if inputs[m] is None:
                 raise ValueError(f"VRUNetModule needs the input {m!r}")
+        if self.horizon and traj_scale is None:
+            raise ValueError("VRUNetModule with a trajectory head needs traj_scale")
+        if not self.training and self.flip_average:
+            # Two passes rather than one over a doubled batch: slicing a batch in
+            # halves would fix the batch size in an exported (traced) graph.
+            outputs = self._outputs(inputs, scene_id, traj_scale)
+            *logits, traj = self._outputs(self._mirror(inputs), scene_id, traj_scale)
+            back = self._unmirror(logits, traj)
+            return tuple((a + b) / 2 for a, b in zip(outputs, back))
+        if not (self.training and self.flip):
+            return self._outputs(inputs, scene_id, traj_scale)
+        if scene_id is None:
+            n = len(next(v for v in inputs.values() if v is not None))
+            flipped = torch.rand(n, device=self._device(inputs)) < 0.5
+        else:  # one draw per scene mask, so that its windows share one (mirrored) mask
+            flipped = (torch.rand(int(scene_id.max()) + 1, device=scene_id.device)
+                       < 0.5)[scene_id]
+        mirrored = self._mirror(inputs)
+        inputs = {k: None if v is None else torch.where(_per_window(flipped, v), mirrored[k], v)
+                  for k, v in inputs.items()}
+        *logits, traj = self._outputs(inputs, scene_id, traj_scale)
+        back = self._unmirror(logits, traj)
+        return tuple(torch.where(_per_window(flipped, a), b, a)
+                     for a, b in zip((*logits, traj), back))
+
+    @staticmethod
+    def _device(inputs):
+        return next(v for v in inputs.values() if v is not None).device
+
+    @staticmethod
+    def _mirror(inputs):
+        """Every input mirrored left-right (the context is taken as mirror-invariant)."""
+        box, pose, scene = inputs["box"], inputs["pose"], inputs["scene"]
+        return {"box": None if box is None else mirror_box_features(box),
+                "pose": None if pose is None else mirror_pose(pose),
+                "scene": None if scene is None else torch.flip(scene, dims=[-1]),
+                "context": inputs["context"]}
+
+    def _unmirror(self, logits, traj):
+        """Outputs of mirrored windows, mapped back to the unmirrored windows."""
+        back = [z if p is None else z[:, p.to(z.device)]
+                for z, p in zip(logits, self.mirror_classes)]
+        return (*back, mirror_trajectory(traj))
+
+    def _outputs(self, inputs, scene_id, traj_scale):
+        parts, box_state = [], None
+        for m in self.modalities:
             if m == "scene":
-                parts.append(self._encode_scene(scene, scene_id))
+                parts.append(self._encode_scene(inputs["scene"], scene_id))
             elif m == "context":
-                parts.append(self.encoders["context"](context)[1][0][-1])
+                parts.append(self.encoders["context"](inputs["context"])[1][0][-1])
             elif m == "box":
-                out, box_state = self.encoders["box"](box.unsqueeze(2))
+                out, box_state = self.encoders["box"](inputs["box"].unsqueeze(2))
                 parts.append(out)
             else:
-                parts.append(self.encoders["pose"](pose)[0])
+                parts.append(self.encoders["pose"](inputs["pose"])[0])
         fused = torch.cat(parts, dim=1)
         # Float32 outputs also under a bfloat16 autocast.
         logits = tuple(head(fused).float() for head in self.heads)
@@ -309,7 +386,13 @@ class VRUNetModule(nn.Module):
             box_state = (h, c)
         steps, _ = self.traj_decoder(fused.unsqueeze(1).expand(n, self.horizon, -1),
                                      box_state)
-        return logits + (torch.cumsum(self.traj_out(steps).float(), dim=1),)
+        offsets = torch.cumsum(self.traj_out(steps).float(), dim=1)
+        return logits + (offsets * traj_scale.float()[:, None, None],)
+
+
+def _per_window(mask, value):
+    """``mask (B,)`` shaped to broadcast over ``value (B, ...)``."""
+    return mask.view(-1, *([1] * (value.ndim - 1)))
 
 
 class VRUNetLoss(nn.Module):
