@@ -2,6 +2,9 @@
 
 ``subset="all"`` (groups dropped), default split, tracks of at least 61
 frames, windows with stride 7 on val and test (``SlidingWindow.trajectory_benchmark``).
+Tracks are split at gaps in their frame numbers, so test has 13,606 windows where the
+reference code's 13,624 (the published figures' test set) include 20 that span a gap
+(the docstring of ``SlidingWindow.trajectory_benchmark`` counts them).
 Training windows come from the train split with stride 2 (denser windows of
 the same tracks). Val selects the configuration; test is predicted once per
 row. Models: the constant-velocity baseline, VRUNet's trajectory head (box,

@@ -129,21 +129,22 @@ def test_groupkfold_never_splits_a_pedestrian():
 
 def test_trajectory_benchmark_counts(jaad_path):
     counts = {}
-    for split in ("train", "test"):
+    for split in ("train", "val", "test"):
         tracks = load_jaad(jaad_path, split=split)
         ws = SlidingWindow.trajectory_benchmark().transform(tracks)
         peds = set(zip(ws.meta["video_id"], ws.meta["ped_id"]))
-        counts[split] = (len(peds), len(ws))
         assert ws.y["trajectory"].shape[1:] == (45, 4)
-        # The protocol's reference code treats a track with gaps as contiguous and
-        # cuts windows across the gaps; that gives the published 16,991 / 13,624.
-        lengths = collections.Counter()
+        # The reference code's rule: a pedestrian's boxes are one track, gaps or not.
+        frames = collections.defaultdict(list)
         for t in tracks:
-            lengths[t.key] += len(t)
-        collapsed = sum((n - 60) // 7 + 1 for n in lengths.values() if n >= 61)
-        assert collapsed == {"train": 16991, "test": 13624}[split]
-    # Split at the gaps (no window spans one): 68 and 18 fewer windows.
-    assert counts == {"train": (980, 16923), "test": (770, 13606)}
+            frames[t.key].extend(t.frames)
+        starts = [(f, s) for f in frames.values() if len(f) >= 61
+                  for s in range(0, len(f) - 59, 7)]
+        spanning = sum(f[s + 59] - f[s] != 59 for f, s in starts)
+        counts[split] = (len(peds), len(ws), len(starts), spanning)
+    # (pedestrians, windows, the reference's windows, those of them that span a gap)
+    assert counts == {"train": (980, 16923, 16991, 72), "val": (153, 2807, 2815, 9),
+                      "test": (770, 13606, 13624, 20)}
 
 
 @pytest.mark.parametrize("subset, n_windows, n_pos", [("beh", 1881, 1177),

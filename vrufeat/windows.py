@@ -206,6 +206,25 @@ class SlidingWindow(BaseEstimator):
         PIE's published setting (PIEPredict, BiTraP, SGNet: ``track_overlap``
         0.5, ``min_track_size`` 61) is the same as JAAD's.
 
+        On JAAD (``load_jaad(subset="all")``, default split) this gives 13,606
+        test windows (val 2,807, train 16,923) where the reference code gives
+        13,624 (2,815, 16,991), deliberately. That code
+        (``JAAD._get_trajectories`` in ``jaad_data.py``, cut by
+        ``PIEPredict.get_tracks`` at ``range(0, len(track) - 60 + 1, 7)``)
+        takes a pedestrian's boxes as one track even where its frame numbers
+        jump, so 20 of its test windows (val 9, train 72) span a gap. In test
+        the gaps are 76-98 frames long: the 60 boxes of such a window cover
+        136-158 frames; the jump falls in the observed frames of 6 of them
+        and in the predicted frames of 14, whose targets after it lie 2.5-2.7 s
+        later than the horizon says. ``load_jaad`` splits tracks at gaps
+        (``gaps="split"``), so those windows are not cut, and the windows
+        after a gap start at its end rather than on the track's stride-7 grid
+        (2 more; val 1, train 4). Only pedestrians with gaps differ: in test
+        0_71_367 (2 windows fewer), 0_135_823b (8) and 0_150_974b (8). The
+        other rules agree: behaviour and other pedestrians, no groups, no
+        occlusion or height filter, tracks of at least 61 boxes, the
+        ``split_ids/default`` lists.
+
         Parameters
         ----------
         dataset : {"jaad", "pie"}, default="jaad"
