@@ -43,6 +43,35 @@ def test_matches_naive_reference(label_map, shape, size):
     assert_allclose(out, naive(M, size, ids), rtol=1e-6)
 
 
+def _read_only(M):
+    M = M.copy()
+    M.flags.writeable = False
+    return M
+
+
+#: Inputs other than a plain C-contiguous array of several frames, each (3, T, 24, 40).
+EDGE_INPUTS = {
+    "broadcast windows": lambda M: np.broadcast_to(M[:1], M.shape),  # stride 0
+    "broadcast frames": lambda M: np.broadcast_to(M[:, :1], M.shape),
+    "read-only": _read_only,
+    "strided": lambda M: np.repeat(M, 2, axis=3)[..., ::2],  # a view, every other byte
+    "fortran order": np.asfortranarray,
+    "reversed": lambda M: M[:, ::-1, ::-1, ::-1],  # negative strides
+    "one frame": lambda M: M[:, :1],
+}
+
+
+@pytest.mark.parametrize("form", list(EDGE_INPUTS))
+@pytest.mark.parametrize("size", [(24, 40), (10, 17), (7, 9), (31, 50)])
+def test_edge_inputs_match_naive_reference(form, size):
+    """Ids over all of [0, 255] (most in no class) and sizes that do not divide the masks
+    (shrinking and enlarging), on inputs that are views, read-only or one frame long."""
+    M = masks(high=256)
+    X = EDGE_INPUTS[form](M)
+    out = SceneMaskEncoder(label_map=MULTI, size=size).fit(X).transform(X)
+    assert_allclose(out, naive(np.ascontiguousarray(X), size, MULTI), rtol=1e-6, atol=0)
+
+
 @pytest.mark.parametrize("tile_bytes", [1, 700, 5000])
 def test_tiles_of_rows_match_naive_reference(monkeypatch, tile_bytes):
     import vrufeat.scene

@@ -278,7 +278,10 @@ def _class_counts(masks, runs):
     """Per channel and pixel, the number of frames whose id is in one of the channel's runs.
 
     Works on tiles of rows across all frames, sized to stay in the CPU cache:
-    per class one comparison over the tile, then one sum over time.
+    per class one comparison over the tile, then one sum over time. A lookup
+    table from id to class (``cv2.LUT``, ``np.take``) would read each byte once,
+    but it looks up about ten times slower than numpy compares, so one pass
+    through it costs more than these two passes per class (measured).
     """
     T, H, W = masks.shape
     acc_dtype = np.uint8 if T <= 255 else np.uint16 if T <= 65535 else np.int32
