@@ -36,15 +36,26 @@ SWEEP_FRAMES = (3_000, 30_000, 300_000)
 SWEEP_SIZES = ((90, 160), (180, 320), (360, 640), (720, 1280))
 
 
+def best_times_in_turn(funcs, repeats):
+    """Best wall time of each of ``funcs`` over ``repeats`` rounds that call each in turn.
+
+    After one warm-up call of each. Taking turns, the functions meet the same load of a
+    shared machine, so the ratios of their times hold when the load changes during a run.
+    """
+    for func in funcs.values():
+        func()
+    best = dict.fromkeys(funcs, math.inf)
+    for _ in range(repeats):
+        for name, func in funcs.items():
+            t = time.perf_counter()
+            func()
+            best[name] = min(best[name], time.perf_counter() - t)
+    return best
+
+
 def best_time(func, repeats):
     """Best wall time of ``repeats`` calls, after one warm-up call."""
-    func()
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t)
-    return min(times)
+    return best_times_in_turn({"func": func}, repeats)["func"]
 
 
 def peak_extra_mb(func, output_nbytes):
@@ -187,11 +198,23 @@ def synthetic_windows(n_frames):
     return pose, context, ws.context_names
 
 
-def measure(name, est, X, loop, loop_input, n_items, unit, repeats, target=None):
-    """Time ``est.transform(X)`` against ``loop`` (on a subset) and a copy of ``X``."""
+def reads(X):
+    """Two reads of all of ``X``'s bytes, ``np.sum`` and ``np.count_nonzero``, by result key."""
+    return {"sum_rate": lambda: np.sum(X), "count_nonzero_rate": lambda: np.count_nonzero(X)}
+
+
+def measure(name, est, X, loop, loop_input, n_items, unit, repeats, target=None,
+            with_reads=False):
+    """Time ``est.transform(X)`` against ``loop`` (on a subset) and a copy of ``X``.
+
+    The copy (and with ``with_reads`` the two reads of ``X``) are timed in turn with
+    ``transform``; their rates and the ratios to them go into the row.
+    """
     est.fit(X)
-    rate = n_items / best_time(lambda: est.transform(X), repeats)
-    copy_rate = n_items / best_time(lambda: np.array(X, copy=True), repeats)
+    funcs = {"rate": lambda: est.transform(X), "copy_rate": lambda: np.array(X, copy=True),
+             **(reads(X) if with_reads else {})}
+    rates = {key: n_items / t for key, t in best_times_in_turn(funcs, repeats).items()}
+    rate, copy_rate = rates["rate"], rates["copy_rate"]
     subset_items, loop_arg = loop_input
     t = time.perf_counter()
     expected = loop(loop_arg)
@@ -205,18 +228,16 @@ def measure(name, est, X, loop, loop_input, n_items, unit, repeats, target=None)
            "copy_rate": copy_rate, "fraction_of_copy": rate / copy_rate,
            "peak_extra_mb": peak_extra_mb(lambda: est.transform(X), out.nbytes),
            "output_mb": out.nbytes / 1e6}
+    if with_reads:
+        row.update(sum_rate=rates["sum_rate"], count_nonzero_rate=rates["count_nonzero_rate"],
+                   fraction_of_sum=rate / rates["sum_rate"],
+                   fraction_of_count_nonzero=rate / rates["count_nonzero_rate"])
     if target is not None:
         row["target"] = target
         row["target_met"] = rate >= target
     print(f"{name:22s} {rate:12.0f} {unit}/s  loop {loop_rate:10.0f}  copy {copy_rate:12.0f}",
           flush=True)
     return row
-
-
-def read_rates(X, n_items, repeats):
-    """Items per second of two reads of all of ``X``'s bytes: ``np.sum`` and ``np.count_nonzero``."""
-    return {"sum_rate": n_items / best_time(lambda: np.sum(X), repeats),
-            "count_nonzero_rate": n_items / best_time(lambda: np.count_nonzero(X), repeats)}
 
 
 def throughput_sweep(pose, scene_samples, repeats):
@@ -233,10 +254,11 @@ def throughput_sweep(pose, scene_samples, repeats):
     for h, w in SWEEP_SIZES:
         masks = rng.integers(0, 19, (scene_samples, OBS_LEN, h, w), dtype=np.uint8)
         enc = SceneMaskEncoder(size=(h, w)).fit(masks)
+        times = best_times_in_turn({"rate": lambda: enc.transform(masks), **reads(masks)},
+                                   repeats)
         rows.append({"transformer": "SceneMaskEncoder", "frame_size": f"{h}x{w}",
                      "bytes_per_sample": masks[0].nbytes,
-                     "rate": scene_samples / best_time(lambda: enc.transform(masks), repeats),
-                     **read_rates(masks, scene_samples, repeats)})
+                     **{key: scene_samples / t for key, t in times.items()}})
     return rows
 
 
@@ -274,6 +296,7 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     start = time.perf_counter()
+    load_start = os.getloadavg()
     # Touch memory once so that first-use page faults do not fall on the first measurement.
     np.ones(1_000_000_000, dtype=np.uint8)
 
@@ -305,12 +328,9 @@ def main():
     for n_jobs in (1, 2):
         row = measure(f"SceneMaskEncoder(n_jobs={n_jobs})", SceneMaskEncoder(n_jobs=n_jobs),
                       masks, scene_naive, (naive_n, masks[:naive_n]), args.scene_samples,
-                      "samples", args.repeats, target=500)
+                      "samples", args.repeats, target=500, with_reads=True)
         row["naive_rate"] = row.pop("loop_rate")
         row["speedup_vs_naive"] = row.pop("speedup_vs_loop")
-        row.update(read_rates(masks, args.scene_samples, args.repeats))
-        row["fraction_of_sum"] = row["rate"] / row["sum_rate"]
-        row["fraction_of_count_nonzero"] = row["rate"] / row["count_nonzero_rate"]
         row["target_met"] = row["rate"] >= 500 and row["fraction_of_sum"] >= 0.5
         rows.append(row)
     del masks
@@ -320,7 +340,8 @@ def main():
 
     write_results("features", {"frames": n_frames, "scene_samples": args.scene_samples,
                                "loop_frames": sub * OBS_LEN, "naive_samples": naive_n,
-                               "repeats": args.repeats, "wall_s": wall, "load_average": load,
+                               "repeats": args.repeats, "wall_s": wall,
+                               "load_average_start": load_start, "load_average": load,
                                "rows": rows, "sweep": sweep})
     table_rows = []
     for r in rows:
@@ -350,7 +371,7 @@ def main():
                           f"masks (right; input MB/s, {args.scene_sweep_samples} samples per "
                           "call)", size=(10, 4))
     notes = (
-        f"\n\nBest of {args.repeats} `transform` calls after a warm-up, one thread "
+        f"\n\nBest of {args.repeats} rounds after a warm-up, one thread "
         "(`OMP_NUM_THREADS=1`) except `SceneMaskEncoder(n_jobs=2)`. Pose and context: "
         f"{n_frames:,} frames in windows of {OBS_LEN} (synthetic pedestrians from "
         "`make_pedestrians`, tiled); temporal transformers on the `LegGeometry` features of "
@@ -360,14 +381,17 @@ def main():
         "`np.stack([(m == c).mean(axis=1) for c in classes])` on the first "
         f"{naive_n} samples. Scene: {args.scene_samples} windows of {OBS_LEN} random class "
         "masks of 360x640 (Cityscapes train ids 0-18; the encoder's speed does not depend on "
-        "the content). `copy`: `np.array(X, copy=True)` of the same input in the same run (a "
-        "fresh output, like the transformers'). `peak extra MB`: peak numpy allocation "
+        "the content). `copy`: `np.array(X, copy=True)` of the same input (a fresh output, "
+        "like the transformers'); each round calls `transform` and then the copy (and for "
+        "`SceneMaskEncoder` the two reads below), so that they meet the same load. "
+        "`peak extra MB`: peak numpy allocation "
         "during `transform` beyond its output (tracemalloc). The machine's cores are shared "
-        f"with other work (load average {load[0]:.1f} at the end of this run, on "
+        f"with other work (load average {load_start[0]:.1f} at the start and "
+        f"{load[0]:.1f} at the end of this run, on "
         f"{os.cpu_count()} cores), so absolute rates vary between runs; the ratios are "
         "measured within one run.\n\n"
-        "SceneMaskEncoder against a read of the same bytes in the same run (`np.sum` and "
-        "`np.count_nonzero` of the whole input, samples/s):\n\n" + read_table)
+        "SceneMaskEncoder against a read of the same bytes, timed in turn with it "
+        "(`np.sum` and `np.count_nonzero` of the whole input, samples/s):\n\n" + read_table)
     write_section("features", table + notes + "\n\n" + figure, wall)
     print(table)
 
