@@ -36,26 +36,26 @@ SWEEP_FRAMES = (3_000, 30_000, 300_000)
 SWEEP_SIZES = ((90, 160), (180, 320), (360, 640), (720, 1280))
 
 
-def best_times_in_turn(funcs, repeats):
-    """Best wall time of each of ``funcs`` over ``repeats`` rounds that call each in turn.
+def times_in_turn(funcs, repeats):
+    """Wall times of each of ``funcs`` (an array each) in ``repeats`` rounds that call each in turn.
 
-    After one warm-up call of each. Taking turns, the functions meet the same load of a
-    shared machine, so the ratios of their times hold when the load changes during a run.
+    After one warm-up call of each. Taking turns, the calls of one round meet about the
+    same load of a shared machine, whose load changes from one round to the next.
     """
     for func in funcs.values():
         func()
-    best = dict.fromkeys(funcs, math.inf)
+    times = {name: [] for name in funcs}
     for _ in range(repeats):
         for name, func in funcs.items():
             t = time.perf_counter()
             func()
-            best[name] = min(best[name], time.perf_counter() - t)
-    return best
+            times[name].append(time.perf_counter() - t)
+    return {name: np.array(ts) for name, ts in times.items()}
 
 
 def best_time(func, repeats):
     """Best wall time of ``repeats`` calls, after one warm-up call."""
-    return best_times_in_turn({"func": func}, repeats)["func"]
+    return times_in_turn({"func": func}, repeats)["func"].min()
 
 
 def peak_extra_mb(func, output_nbytes):
@@ -208,12 +208,15 @@ def measure(name, est, X, loop, loop_input, n_items, unit, repeats, target=None,
     """Time ``est.transform(X)`` against ``loop`` (on a subset) and a copy of ``X``.
 
     The copy (and with ``with_reads`` the two reads of ``X``) are timed in turn with
-    ``transform``; their rates and the ratios to them go into the row.
+    ``transform``. The row has the best rate of each and, as ``fraction_of_*``, the
+    median over the rounds of ``transform``'s speed relative to the other's in that round.
     """
     est.fit(X)
     funcs = {"rate": lambda: est.transform(X), "copy_rate": lambda: np.array(X, copy=True),
              **(reads(X) if with_reads else {})}
-    rates = {key: n_items / t for key, t in best_times_in_turn(funcs, repeats).items()}
+    times = times_in_turn(funcs, repeats)
+    rates = {key: n_items / t.min() for key, t in times.items()}
+    fractions = {key: float(np.median(t / times["rate"])) for key, t in times.items()}
     rate, copy_rate = rates["rate"], rates["copy_rate"]
     subset_items, loop_arg = loop_input
     t = time.perf_counter()
@@ -225,13 +228,13 @@ def measure(name, est, X, loop, loop_input, n_items, unit, repeats, target=None,
     np.testing.assert_allclose(got, expected, rtol=2e-4, atol=2e-4, err_msg=name)
     row = {"transformer": name, "input": f"{X.shape}", "unit": unit, "rate": rate,
            "loop_rate": loop_rate, "loop_items": subset_items, "speedup_vs_loop": rate / loop_rate,
-           "copy_rate": copy_rate, "fraction_of_copy": rate / copy_rate,
+           "copy_rate": copy_rate, "fraction_of_copy": fractions["copy_rate"],
            "peak_extra_mb": peak_extra_mb(lambda: est.transform(X), out.nbytes),
            "output_mb": out.nbytes / 1e6}
     if with_reads:
         row.update(sum_rate=rates["sum_rate"], count_nonzero_rate=rates["count_nonzero_rate"],
-                   fraction_of_sum=rate / rates["sum_rate"],
-                   fraction_of_count_nonzero=rate / rates["count_nonzero_rate"])
+                   fraction_of_sum=fractions["sum_rate"],
+                   fraction_of_count_nonzero=fractions["count_nonzero_rate"])
     if target is not None:
         row["target"] = target
         row["target_met"] = rate >= target
@@ -254,11 +257,10 @@ def throughput_sweep(pose, scene_samples, repeats):
     for h, w in SWEEP_SIZES:
         masks = rng.integers(0, 19, (scene_samples, OBS_LEN, h, w), dtype=np.uint8)
         enc = SceneMaskEncoder(size=(h, w)).fit(masks)
-        times = best_times_in_turn({"rate": lambda: enc.transform(masks), **reads(masks)},
-                                   repeats)
+        times = times_in_turn({"rate": lambda: enc.transform(masks), **reads(masks)}, repeats)
         rows.append({"transformer": "SceneMaskEncoder", "frame_size": f"{h}x{w}",
                      "bytes_per_sample": masks[0].nbytes,
-                     **{key: scene_samples / t for key, t in times.items()}})
+                     **{key: scene_samples / t.min() for key, t in times.items()}})
     return rows
 
 
@@ -383,7 +385,10 @@ def main():
         "masks of 360x640 (Cityscapes train ids 0-18; the encoder's speed does not depend on "
         "the content). `copy`: `np.array(X, copy=True)` of the same input (a fresh output, "
         "like the transformers'); each round calls `transform` and then the copy (and for "
-        "`SceneMaskEncoder` the two reads below), so that they meet the same load. "
+        "`SceneMaskEncoder` the two reads below), so that they meet the same load; `of copy` "
+        "(and `of np.sum`, `of np.count_nonzero` below) is the median over the rounds of "
+        "the transform's speed relative to the other's in that round, so it need not be the "
+        "ratio of the best rates shown. "
         "`peak extra MB`: peak numpy allocation "
         "during `transform` beyond its output (tracemalloc). The machine's cores are shared "
         f"with other work (load average {load_start[0]:.1f} at the start and "
