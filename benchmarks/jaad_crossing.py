@@ -10,7 +10,9 @@ observes) and ``annotated`` (plus the crossing-location attributes, JAAD_beh
 only: on JAAD_all only behaviour pedestrians have attributes, so they would
 reveal the label). ``vrufeat.leakage.check_inputs`` refuses every input that
 leaks the label. Train fits, val selects hyper-parameters, test is scored
-once; ``--quick`` scores val instead, for development. ``--dataset pie`` runs
+once; decisions at thresholds chosen on val (and, as the bound of any threshold, on test)
+are scored next to each model's own. The figures: test ROC curves and the mean P(crossing)
+by frames to the event. ``--quick`` scores val instead, for development. ``--dataset pie`` runs
 the same models on PIE (``load_pie``, its set split, PIE's overlap 0.6) next to
 PCPA's published PIE figures; without PIE's annotations it says where to put
 them and exits.
@@ -40,11 +42,12 @@ from sklearn.pipeline import make_pipeline  # noqa: E402
 from sklearn.preprocessing import FunctionTransformer, StandardScaler  # noqa: E402
 
 from benchmarks import _pie  # noqa: E402
-from benchmarks._report import markdown_table, write_results, write_section  # noqa: E402
+from benchmarks._report import (markdown_table, write_figure, write_results,  # noqa: E402
+                               write_section)
 from vrufeat.boxes import BoxFeatures  # noqa: E402
 from vrufeat.datasets import CONTEXT, load_jaad  # noqa: E402
 from vrufeat.leakage import ANNOTATED, select_inputs  # noqa: E402
-from vrufeat.metrics import track_bootstrap  # noqa: E402
+from vrufeat.metrics import best_threshold, track_bootstrap  # noqa: E402
 from vrufeat.motion import attribute_columns, motion_features  # noqa: E402
 from vrufeat.scene import SceneContextEncoder  # noqa: E402
 from vrufeat.temporal import TemporalPooling  # noqa: E402
@@ -328,6 +331,29 @@ def scores(y, p, pred):
         }
 
 
+#: Test scores at thresholds chosen on val (``*_val_thr``) and, as an upper bound for the
+#: analysis only, on test itself (``*_oracle``): the rounded AUC at the threshold that
+#: maximises balanced accuracy, F1 at the one that maximises F1.
+TUNED = ("auc_rounded_val_thr", "f1_val_thr", "thr_auc_rounded", "thr_f1",
+         "auc_rounded_oracle", "f1_oracle")
+
+
+def tuned_scores(y_val, p_val, y, p):
+    """Scores of test probabilities ``p`` at thresholds chosen on val (and on test)."""
+    out = {}
+    for key, metric, score in (("auc_rounded", "balanced_accuracy", balanced_accuracy_score),
+                               ("f1", "f1", f1_score)):
+        if len(np.unique(y_val)) < 2 or len(np.unique(y)) < 2:
+            out.update({f"{key}_val_thr": np.nan, f"thr_{key}": np.nan,
+                        f"{key}_oracle": np.nan})
+            continue
+        t = best_threshold(y_val, p_val, metric)
+        out[f"{key}_val_thr"] = score(y, p >= t)
+        out[f"thr_{key}"] = t
+        out[f"{key}_oracle"] = score(y, p >= best_threshold(y, p, metric))
+    return out
+
+
 def group_scores(y, pred, facts):
     """Balanced accuracy by time to event and scene; recall of positives by crossing state."""
     def bacc(mask):
@@ -364,14 +390,16 @@ def evaluate(model, data, subset, regime, seeds, n_boot=200):
                   for p in model.grid]
         best = int(np.argmax([roc_auc_score(yva, model.proba(e, Xva)) for e in fitted]))
         params, first = model.grid[best], fitted[best]
-    per_seed, groups, preds = [], [], []
+    per_seed, groups, preds, tuned, probas = [], [], [], [], []
     for i, seed in enumerate(seeds if model.seeded else seeds[:1]):
         est = first if i == 0 and first is not None else model.fit(
             model.build(names, seed, params), Xtr, wtr, (Xva, wva))
         p, pred = model.proba(est, Xte), model.predict(est, Xte)
         per_seed.append(scores(yte, p, pred))
         preds.append(pred)
+        probas.append(p)
         groups.append(group_scores(yte, pred, data["facts"]))
+        tuned.append(tuned_scores(yva, model.proba(est, Xva), yte, p))
     row = {"model": model.name, "subset": subset, "regime": regime,
            "inputs": model.inputs + (", " + ", ".join(ANNOTATED)
                                      if regime == "annotated" and model.inputs != "none"
@@ -381,6 +409,10 @@ def evaluate(model, data, subset, regime, seeds, n_boot=200):
         values = np.array([s[key] for s in per_seed], dtype=np.float64)
         row[key] = float(np.mean(values))
         row[f"{key}_std"] = float(np.std(values))
+    for key in TUNED:
+        values = np.array([s[key] for s in tuned], dtype=np.float64)
+        row[key] = float(np.mean(values))
+        row[f"{key}_std"] = float(np.std(values))
     tracks = np.array([f"{v}/{p}" for v, p in zip(wte.meta["video_id"], wte.meta["ped_id"])])
     row["auc_rounded_boot_std"], row["f1_boot_std"] = track_bootstrap(
         yte, preds[0], tracks, n_boot)
@@ -388,6 +420,8 @@ def evaluate(model, data, subset, regime, seeds, n_boot=200):
                      if not all(np.isnan(g[k]) for g in groups) else None
                      for k in groups[0]}
     row["fit_s"] = time.perf_counter() - start
+    # For the figures only (not written to the JSON): the first seed's test scores.
+    row["_test"] = {"y": yte, "proba": probas[0], "pred": preds[0], "tte": data["facts"]["tte"]}
     return row
 
 
@@ -453,14 +487,111 @@ def _goal_lines(rows):
         both = [r for r in cands if r["auc_rounded"] > GOALS_BY[subset]["auc_rounded"]
                 and r["f1"] > GOALS_BY[subset]["f1"]]
         best = max(cands, key=lambda r: r[metric])
-        verdict = "reached" if best[metric] > goal else "NOT reached"
-        lines.append(f"- JAAD_{subset} {metric} > {goal}: {verdict}; best {best[metric]:.3f} "
-                     f"({best['model']}).")
+        tuned = max(cands, key=lambda r: r[f"{metric}_val_thr"])
+        oracle = max(cands, key=lambda r: r[f"{metric}_oracle"])
+        verdict = "reached" if max(best[metric], tuned[f"{metric}_val_thr"]) > goal \
+            else "NOT reached"
+        lines.append(
+            f"- JAAD_{subset} {metric} > {goal}: {verdict}; best {best[metric]:.3f} at the "
+            f"models' own decision ({best['model']}), {tuned[f'{metric}_val_thr']:.3f} at a "
+            f"threshold chosen on val ({tuned['model']}); bound with the threshold chosen on "
+            f"test itself {oracle[f'{metric}_oracle']:.3f} ({oracle['model']}).")
         if metric == "f1":
-            lines.append(f"  Both JAAD_{subset} goals at once: "
+            lines.append(f"  Both JAAD_{subset} goals at once, at the models' own decision: "
                          + (", ".join(r["model"] for r in both) if both else "no model") + ".")
     return lines
 
+
+def _tuned_table(rows):
+    cols = ["model", "subset", "regime", "auc_rounded", "auc_rounded_val_thr",
+            "thr_auc_rounded", "auc_rounded_oracle", "f1", "f1_val_thr", "thr_f1", "f1_oracle"]
+    return markdown_table([{**{c: r[c] for c in cols[:3]}, **{c: _cell(r, c) for c in cols[3:]}}
+                           for r in rows if r["model"] != "always crossing"], cols)
+
+
+#: Models drawn in the figures of scores by time to event.
+TTE_MODELS = ("HGB on box-motion + ego-vehicle features",
+              "logistic regression on box-motion + ego-vehicle features",
+              "VRUNetEstimator (box + context incl. vehicle action)")
+
+
+def _runs_of(rows):
+    return list(dict.fromkeys((r["subset"], r["regime"]) for r in rows))
+
+
+def draw_roc(rows):
+    """``draw(fig)`` of the test ROC curves of every run, one panel per run."""
+    from sklearn.metrics import roc_curve
+
+    def draw(fig):
+        runs = _runs_of(rows)
+        axes = fig.subplots(1, len(runs), sharey=True, squeeze=False)[0]
+        for ax, (subset, regime) in zip(axes, runs):
+            ax.plot([0, 1], [0, 1], color="0.6", lw=0.8, ls=":",
+                    label="always crossing (0.500)")
+            for k, r in enumerate(r for r in rows if (r["subset"], r["regime"]) ==
+                                  (subset, regime) and r["model"] != "always crossing"):
+                t = r["_test"]
+                fpr, tpr, _ = roc_curve(t["y"], t["proba"])
+                line, = ax.plot(fpr, tpr, lw=1.2, color=f"C{k}",
+                                label=f"{_short(r['model'])} ({r['auc']:.3f})")
+                y, pred = t["y"], t["pred"]
+                ax.plot(pred[y == 0].mean(), pred[y == 1].mean(), "o", ms=4,
+                        color=line.get_color())
+            ax.set(title=f"JAAD_{subset}, {regime}", xlabel="false positive rate",
+                   xlim=(0, 1), ylim=(0, 1), aspect="equal")
+            ax.legend(fontsize=6, loc="lower right", title="AUC (first seed)",
+                      title_fontsize=6)
+        axes[0].set_ylabel("true positive rate")
+    return draw
+
+
+def draw_tte(rows):
+    """``draw(fig)`` of the mean P(crossing) by frames to the event, crossers vs not."""
+    edges = np.arange(30, 61, 5)
+
+    def draw(fig):
+        runs = _runs_of(rows)
+        axes = fig.subplots(1, len(runs), sharey=True, squeeze=False)[0]
+        for ax, (subset, regime) in zip(axes, runs):
+            for k, name in enumerate(TTE_MODELS):
+                r = next((r for r in rows if (r["subset"], r["regime"], r["model"]) ==
+                          (subset, regime, name)), None)
+                if r is None:
+                    continue
+                t = r["_test"]
+                bins = np.clip(np.digitize(t["tte"], edges) - 1, 0, len(edges) - 2)
+                mid = (edges[:-1] + edges[1:]) / 2
+                for label, ls in ((1, "-"), (0, "--")):
+                    mean = [t["proba"][(bins == b) & (t["y"] == label)].mean()
+                            if ((bins == b) & (t["y"] == label)).any() else np.nan
+                            for b in range(len(mid))]
+                    ax.plot(mid, mean, ls, marker=".", color=f"C{k}",
+                            label=f"{_short(name)}, {'crossers' if label else 'non-crossers'}")
+            ax.set(title=f"JAAD_{subset}, {regime}", xlabel="frames from the last observed "
+                   "frame to the event", ylim=(0, 1))
+            ax.invert_xaxis()
+        axes[0].set_ylabel("mean P(crossing), test windows")
+        axes[0].legend(fontsize=6, loc="best")
+    return draw
+
+
+#: Legend labels of the figures.
+SHORT = {"HGB on pooled BoxFeatures + SceneContextEncoder": "HGB, pooled boxes",
+         "HGB on box-motion + ego-vehicle features": "HGB, motion",
+         "logistic regression on box-motion + ego-vehicle features": "logistic, motion",
+         "soft vote of that logistic regression and HGB": "vote, motion",
+         "CrossingSVM on box-based action states + scene context": "CrossingSVM",
+         "VRUNetEstimator (box + context incl. vehicle action)": "VRUNet"}
+
+
+def _short(name):
+    return SHORT.get(name, name)
+
+
+def _public(rows):
+    """The rows without the per-window test scores kept for the figures."""
+    return [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
 
 
 def _analysis(rows):
@@ -536,7 +667,35 @@ def _findings(rows, facts_by_subset):
            f"do not help here: best AUC {ann['auc']:.3f} annotated vs {dep['auc']:.3f} "
            "deployable")
         + "; but they are set by annotators around the crossing, not observed.")
+    out.append("\n" + _bounds(rows, beh))
     return out
+
+
+def _bounds(rows, beh):
+    """What a threshold can and cannot do on JAAD_beh, from the test scores' own bounds."""
+    def best(regime, key):
+        return max((r for r in rows if r["subset"] == "beh" and r["regime"] == regime
+                    and r["model"] != "always crossing"), key=lambda r: r[key])
+
+    trivial = next(r for r in rows if r["subset"] == "beh" and r["model"] == "always crossing")
+    dep_b, dep_f = best("deployable", "auc_rounded_oracle"), best("deployable", "f1_oracle")
+    ann_b, ann_f = best("annotated", "auc_rounded_oracle"), best("annotated", "f1_oracle")
+    goal_b, goal_f = GOALS_BY["beh"]["auc_rounded"], GOALS_BY["beh"]["f1"]
+    gap = "below" if dep_b["auc_rounded_oracle"] <= goal_b else "above"
+    return (
+        f"Bounds on JAAD_beh: even with the threshold chosen on the test windows themselves, "
+        f"the best deployable scores reach {dep_b['auc_rounded_oracle']:.3f} rounded AUC "
+        f"({dep_b['model']}; probability AUC {dep_b['auc']:.3f}) and "
+        f"{dep_f['f1_oracle']:.3f} F1 ({dep_f['model']}), {gap} the goal of {goal_b} rounded "
+        f"AUC; with the annotated attributes {ann_b['auc_rounded_oracle']:.3f} and "
+        f"{ann_f['f1_oracle']:.3f}. The rounded AUC is balanced accuracy, which a threshold "
+        f"moves only along a model's ROC curve, and with balanced class weights the models' "
+        f"own decisions already sit near its best point; reaching {goal_b} needs scores that "
+        f"rank the windows better, not another threshold. F1 follows the label prior: "
+        f"predicting crossing everywhere gives {trivial['f1']:.3f} at the test's "
+        f"{beh['positive_share']['test']:.0%} positives, and F1 > {goal_f} takes a recall near "
+        f"1 with markedly fewer false positives than the ROC curves above offer at that "
+        f"recall.")
 
 
 def report(rows, facts_by_subset, wall_s, seeds, n_boot, published=PUBLISHED):
@@ -559,6 +718,16 @@ def report(rows, facts_by_subset, wall_s, seeds, n_boot, published=PUBLISHED):
           "seeds": r["seeds"], "deterministic": r["deterministic"]} for r in rows],
         ["model", "subset", "regime", "auc_rounded_boot_std", "f1_boot_std", "params",
          "seeds", "deterministic"])
+    figures = "\n\n".join([
+        write_figure(NAME, "roc", draw_roc(rows),
+                     "Test ROC curves of every run (first seed); dots: the models' own "
+                     "decisions (their rounded AUC is the mean of the dot's two rates)",
+                     size=(12, 4.4)),
+        write_figure(NAME, "tte", draw_tte(rows),
+                     "Mean predicted P(crossing) of the test windows by frames from the last "
+                     "observed frame to the crossing event (or, for non-crossers, the end of "
+                     "the track), crossers (solid) vs non-crossers (dashed), first seed",
+                     size=(12, 4.4))])
     md = f"""
 Protocol: Kotseruba et al., WACV 2021 (`SlidingWindow.crossing_benchmark()`): 16 observed
 frames ending 30-60 frames before the crossing event, stride 3, tracks of at least 76 frames,
@@ -566,11 +735,12 @@ one label per track, JAAD default split. Test windows: JAAD_all
 {facts_by_subset['all']['n']} ({facts_by_subset['all']['positives']} positive), JAAD_beh
 {facts_by_subset['beh']['n']} ({facts_by_subset['beh']['positives']} positive). Train fits,
 val selects the hyper-parameters (by AUC, where a model has a grid), test is scored once.
-Class imbalance: balanced class weights, no data dropped; the decision is each model's own
-class-weighted prediction (probability 0.5, or the SVM's decision), as the benchmark rounds
-its scores; val ({facts_by_subset['beh']['tracks']['val']} JAAD_beh tracks) is too small to
-tune a threshold on. Seeds {list(seeds)}: cells are mean ± std over the seeds;
-deterministic models (std 0) were fitted once. `auc` is on probabilities; `auc_rounded` (the
+Class imbalance: balanced class weights, no data dropped; the decision in the main table
+is each model's own class-weighted prediction (probability 0.5, or the SVM's decision), as
+the benchmark rounds its scores; a second table scores thresholds chosen on val
+(`vrufeat.metrics.best_threshold`; val has {facts_by_subset['beh']['tracks']['val']} JAAD_beh
+and {facts_by_subset['all']['tracks']['val']} JAAD_all tracks). Seeds {list(seeds)}: cells
+are mean ± std over the seeds; deterministic models (std 0) were fitted once. `auc` is on probabilities; `auc_rounded` (the
 benchmark's AUC) is on the predicted labels and so equals balanced accuracy. VRUNetEstimator
 stops early on the val split (`X_val`, `y_val`; at most 40 epochs, patience 4, best weights
 restored). The CrossingSVM pipeline gets the train videos as `groups`: ActionStates gives
@@ -597,6 +767,16 @@ Goals (deployable regime):
 
 {chr(10).join(_goal_lines(rows))}
 
+Decision thresholds chosen on val, per seed: `auc_rounded_val_thr` is the test rounded AUC
+(balanced accuracy) at the threshold `thr_auc_rounded` that maximises balanced accuracy on
+val, `f1_val_thr` the test F1 at the threshold `thr_f1` that maximises F1 on val, next to the
+models' own decision (`auc_rounded`, `f1`). `*_oracle` chooses the threshold on test itself:
+not a result, the upper bound of any threshold rule for that model's scores.
+
+{_tuned_table(rows)}
+
+{figures}
+
 Sampling spread on the test set (std of AUC_rounded and F1 over {n_boot} resamples of the
 test tracks, first seed), the hyper-parameters val chose, and seeds:
 
@@ -619,7 +799,7 @@ Sizes of the groups (test windows, tracks, positive windows):
 {chr(10).join(_findings(rows, facts_by_subset))}
 
 """
-    write_results(NAME, {"wall_s": wall_s, "seeds": list(seeds), "rows": rows,
+    write_results(NAME, {"wall_s": wall_s, "seeds": list(seeds), "rows": _public(rows),
                          "published": [dict(zip(("model", "subset", "inputs", "acc",
                                                  "auc_rounded", "f1"), p)) for p in published],
                          "data_facts": facts_by_subset})
@@ -697,7 +877,7 @@ def main_pie(args):
           f"{'; '.join(left_out) or 'none'}.\n\n{markdown_table(table, cols)}\n")
     print(md)
     if not args.quick:
-        write_results("pie_crossing", {"rows": rows, "published": published,
+        write_results("pie_crossing", {"rows": _public(rows), "published": published,
                                        "left_out": left_out, "wall_s": wall})
         write_section("pie_crossing", md, wall)
 

@@ -72,3 +72,22 @@ def test_smoke_run_on_the_sample(splits):
     assert all(r["recall"] == 1 and r["auc"] == 0.5 for r in trivial)
     assert all(r["inputs"].endswith(", ".join(ANNOTATED)) for r in rows
                if r["regime"] == "annotated" and r["model"] != "always crossing")
+    assert all(set(bench.TUNED) <= set(r) for r in rows)
+    assert not any(k.startswith("_") for r in bench._public(rows) for k in r)
+    figure = pytest.importorskip("matplotlib.figure")
+    for draw in (bench.draw_roc(rows), bench.draw_tte(rows)):
+        fig = figure.Figure()
+        draw(fig)
+        assert len(fig.axes) == len(bench.RUNS)
+
+
+def test_tuned_scores_choose_on_val_and_bound_on_test():
+    y_val, p_val = np.array([0, 0, 1, 1]), np.array([0.1, 0.2, 0.6, 0.7])
+    y, p = np.array([0, 1, 0, 1]), np.array([0.3, 0.5, 0.55, 0.8])
+    out = bench.tuned_scores(y_val, p_val, y, p)
+    assert set(out) == set(bench.TUNED)
+    assert 0.2 < out["thr_auc_rounded"] < 0.6  # val's cut: test predicts 0, 1, 1, 1
+    assert out["auc_rounded_val_thr"] == pytest.approx(0.75)
+    assert out["auc_rounded_oracle"] == pytest.approx(0.75)
+    assert out["f1_oracle"] >= out["f1_val_thr"]
+    assert np.isnan(bench.tuned_scores(np.ones(4), p_val, y, p)["f1_val_thr"])

@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.linear_model import LogisticRegression
-from sklearn.metrics import average_precision_score, balanced_accuracy_score, f1_score
+from sklearn.metrics import (accuracy_score, average_precision_score, balanced_accuracy_score,
+                             f1_score)
 from sklearn.model_selection import GridSearchCV, KFold
 from skorch.helper import SliceDict
 
-from vrufeat.metrics import (TASKS, make_task_scorer, task_average_precision, track_bootstrap,
-                             trajectory_errors)
+from vrufeat.metrics import (TASKS, best_threshold, make_task_scorer, task_average_precision,
+                             track_bootstrap, trajectory_errors)
 
 
 def test_ap_ignores_unknown_labels():
@@ -282,3 +283,34 @@ def test_track_bootstrap_spread():
 def test_track_bootstrap_bad_input(y, pred, tracks, n_boot, match):
     with pytest.raises(ValueError, match=match):
         track_bootstrap(y, pred, tracks, n_boot)
+
+
+@pytest.mark.parametrize("metric,score", [("f1", f1_score),
+                                          ("balanced_accuracy", balanced_accuracy_score),
+                                          ("accuracy", accuracy_score)])
+def test_best_threshold_matches_a_search_over_every_score(metric, score):
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        y = rng.integers(0, 2, 40)
+        y[:2] = (0, 1)
+        p = np.round(rng.uniform(size=40), 1)  # ties between windows
+        t = best_threshold(y, p, metric)
+        best = max(score(y, p >= c) for c in np.append(np.unique(p), np.inf))
+        assert score(y, p >= t) == pytest.approx(best)
+        assert not np.isin(t, p)  # strictly between two scores
+
+
+def test_best_threshold_edges_and_bad_input():
+    y = np.array([0, 1, 1, 1])
+    assert best_threshold(y, np.array([0.4, 0.1, 0.2, 0.3]), "f1") == np.nextafter(0.1, 0)
+    # Scores that rank backwards: predicting 0 everywhere is the most accurate.
+    backwards = np.array([0.1, 0.9, 0.8, 0.7])
+    assert best_threshold(1 - y, backwards, "accuracy") == np.nextafter(0.9, 1)
+    with pytest.raises(ValueError, match="metric must be one of"):
+        best_threshold(y, y, "roc_auc")
+    with pytest.raises(ValueError, match="both labels"):
+        best_threshold(np.ones(4), np.arange(4.0))
+    with pytest.raises(ValueError, match="one length"):
+        best_threshold(y, np.arange(3.0))
+    with pytest.raises(ValueError, match="finite"):
+        best_threshold(y, np.array([0.1, np.nan, 0.3, 0.4]))

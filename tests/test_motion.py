@@ -18,23 +18,24 @@ def _window(x1=(400, 420, 440)):
 
 def test_motion_features_hand_values():
     out = motion_features(_window(), NAMES)
-    assert out.shape == (1, 77 + 2 + 6 + 11 + 2)
-    # Statistic-major pooling of 11 per-frame features: mean block first, "last" sixth.
+    assert out.shape == (1, 84 + 2 + 6 + 11 + 2)
+    # Statistic-major pooling of 12 per-frame features: mean block first, "last" sixth.
     assert out[0, 8] == pytest.approx(0.2)  # towards the centre: 20 px / 100 px a frame
     assert out[0, 9] == pytest.approx(600 / 1080)  # bottom edge
-    assert out[0, 55 + 10] == pytest.approx(0.5 - 460 / 1920)  # last |cx - 0.5|
-    assert out[0, 77:79] == pytest.approx([0.4, 0.4])  # shift over the window, box heights
-    np.testing.assert_allclose(out[0, 79:85], [2 / 3, 0, 0, 0, 1 / 3, 1])  # traffic light
-    np.testing.assert_allclose(out[0, 85:95], [0, 0, 2 / 3, 0, 0, 0, 1 / 3, 1, 0, 0])
-    assert out[0, 95] == 1  # one change of the vehicle's action
-    np.testing.assert_allclose(out[0, 96:], [2 / 3, 1])  # crosswalk
+    assert out[0, 60 + 10] == pytest.approx(0.5 - 460 / 1920)  # last |cx - 0.5|
+    assert out[0, 60 + 11] == pytest.approx((960 - 460) / 100)  # in box heights
+    assert out[0, 84:86] == pytest.approx([0.4, 0.4])  # shift over the window, box heights
+    np.testing.assert_allclose(out[0, 86:92], [2 / 3, 0, 0, 0, 1 / 3, 1])  # traffic light
+    np.testing.assert_allclose(out[0, 92:102], [0, 0, 2 / 3, 0, 0, 0, 1 / 3, 1, 0, 0])
+    assert out[0, 102] == 1  # one change of the vehicle's action
+    np.testing.assert_allclose(out[0, 103:], [2 / 3, 1])  # crosswalk
 
 
 def test_motion_towards_the_centre_is_mirror_invariant():
     left = motion_features(_window(), NAMES)
     right = motion_features(_window(x1=(1480, 1460, 1440)), NAMES)  # mirrored, moving left
     assert right[0, 8] == pytest.approx(left[0, 8])
-    assert right[0, 77] == pytest.approx(-0.4) and right[0, 78] == pytest.approx(0.4)
+    assert right[0, 84] == pytest.approx(-0.4) and right[0, 85] == pytest.approx(0.4)
 
 
 def test_motion_features_image_size_and_input_left_alone():

@@ -1,4 +1,4 @@
-"""Per-task average precision, trajectory errors and GridSearchCV scorers for multi-task models."""
+"""Per-task average precision, trajectory errors, GridSearchCV scorers and decision thresholds."""
 
 from numbers import Integral
 
@@ -418,3 +418,69 @@ def track_bootstrap(y_true, y_pred, tracks, n_boot=200, random_state=0):
         prec = yy[pp == 1].mean() if pp.any() else 0.0
         f1.append(2 * prec * tpr / (prec + tpr) if prec + tpr > 0 else 0.0)
     return float(np.std(auc_r)), float(np.std(f1))
+
+
+def best_threshold(y_true, proba, metric="balanced_accuracy"):
+    """The decision threshold that maximises a label metric on held-out scores.
+
+    For choosing a threshold on a validation split: every cut between two
+    distinct scores is tried exactly, and the threshold returned lies midway
+    between them, so that ``proba >= threshold`` reproduces the best
+    labels. With balanced class weights the best threshold for balanced
+    accuracy (WACV 2021's rounded AUC) is near 0.5, while F1 depends on the
+    positive share and often prefers another threshold.
+
+    Parameters
+    ----------
+    y_true : array-like of shape (n,)
+        True labels, 0 or 1; both must occur.
+    proba : array-like of shape (n,)
+        Scores, higher for class 1 (e.g. ``predict_proba(X)[:, 1]``).
+    metric : {"balanced_accuracy", "f1", "accuracy"}, default="balanced_accuracy"
+        The metric to maximise; ties go to the lowest threshold.
+
+    Returns
+    -------
+    threshold : float
+        Just below the lowest score where predicting 1 everywhere is best,
+        just above the highest where predicting 0 everywhere is.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from vrufeat.metrics import best_threshold
+    >>> y = np.array([0, 1, 0, 1, 1, 1])
+    >>> p = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.9])
+    >>> round(best_threshold(y, p), 3)  # from 0.4 up: all positives but one, no negative
+    0.35
+    >>> round(best_threshold(y, p, "f1"), 3)  # from 0.2 up: every positive, one negative
+    0.15
+    """
+    if metric not in _LABEL_METRICS:
+        raise ValueError(f"metric must be one of {sorted(_LABEL_METRICS)}, got {metric!r}")
+    y_true, proba = np.asarray(y_true), np.asarray(proba, dtype=np.float64)
+    if y_true.ndim != 1 or proba.shape != y_true.shape:
+        raise ValueError(f"y_true and proba must be 1D of one length, got shapes "
+                         f"{y_true.shape} and {proba.shape}")
+    if not np.isin(y_true, (0, 1)).all() or len(np.unique(y_true)) < 2:
+        raise ValueError(f"y_true must hold both labels 0 and 1, got {np.unique(y_true)[:5]}")
+    if not np.isfinite(proba).all():
+        raise ValueError("proba must be finite")
+    scores = np.unique(proba)
+    cuts = np.concatenate([[np.nextafter(scores[0], -np.inf)], (scores[:-1] + scores[1:]) / 2,
+                           [np.nextafter(scores[-1], np.inf)]])
+    # Windows predicted positive at each cut, from counts of the scores at or above it.
+    order = np.searchsorted(scores, proba)
+    pos = np.bincount(order, weights=y_true, minlength=len(scores))[::-1].cumsum()[::-1]
+    tot = np.bincount(order, minlength=len(scores))[::-1].cumsum()[::-1]
+    tp, pp = np.append(pos, 0.0), np.append(tot, 0.0)
+    n_pos, n = tp[0], len(y_true)
+    fp = pp - tp
+    tn = (n - n_pos) - fp
+    if metric == "balanced_accuracy":
+        value = (tp / n_pos + tn / (n - n_pos)) / 2
+    elif metric == "f1":
+        value = 2 * tp / (pp + n_pos)
+    else:
+        value = (tp + tn) / n
+    return float(cuts[int(np.argmax(value))])

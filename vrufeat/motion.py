@@ -74,8 +74,11 @@ def motion_features(X, context_names, image_size=(1920, 1080)):
     Per frame, besides :class:`~vrufeat.boxes.BoxFeatures`: the lateral
     velocity towards the image centre (box heights per frame, positive when
     approaching the ego lane), the bottom edge over the image height (a
-    distance cue) and the distance of the centre from the image centre;
-    pooled by mean, std, min, max, first, last and mean change. Per window:
+    distance cue), the distance of the centre from the image centre, and
+    that distance in box heights (a person's height makes it roughly a
+    lateral distance in metres from the camera's axis, a curb or lane
+    proxy that does not shrink with depth); pooled by mean, std, min,
+    max, first, last and mean change. Per window:
     the lateral displacement over the window (in mean box heights, raw and
     towards the centre), the share of frames and the last frame of every
     traffic-light state, sign, crosswalk and ego-vehicle action
@@ -94,7 +97,7 @@ def motion_features(X, context_names, image_size=(1920, 1080)):
     Returns
     -------
     ndarray of shape (n, n_features)
-        float64 features: 77 pooled per-frame values, then the per-window ones.
+        float64 features: 84 pooled per-frame values, then the per-window ones.
 
     Examples
     --------
@@ -103,8 +106,8 @@ def motion_features(X, context_names, image_size=(1920, 1080)):
     >>> box = np.array([[[900, 500, 940, 600], [910, 500, 950, 600]]], dtype=float)
     >>> context = np.array([[[0], [1]]])  # vehicle: stopped, then moving slow
     >>> out = motion_features({"box": box, "context": context}, ("vehicle",))
-    >>> out.shape, round(float(out[0, 77]), 2)  # shifted 0.1 box heights to the right
-    ((1, 90), 0.1)
+    >>> out.shape, round(float(out[0, 84]), 2)  # shifted 0.1 box heights to the right
+    ((1, 97), 0.1)
     """
     if not isinstance(X, Mapping) or "box" not in X or "context" not in X:
         raise TypeError("X must be a mapping with 'box' and 'context' (WindowSet.X)")
@@ -117,7 +120,8 @@ def motion_features(X, context_names, image_size=(1920, 1080)):
     height = box[..., 3] - box[..., 1]
     per_frame = np.concatenate([bf, (-vx * side)[..., None],
                                 (box[..., 3] / float(height_px))[..., None],
-                                np.abs(cx - 0.5)[..., None]], axis=2)
+                                np.abs(cx - 0.5)[..., None],
+                                (np.abs(cx - 0.5) * width / height)[..., None]], axis=2)
     pooled = TemporalPooling(stats=("mean", "std", "min", "max", "first", "last",
                                     "diff_mean")).fit_transform(per_frame)
     shift = (box[:, -1, [0, 2]].mean(1) - box[:, 0, [0, 2]].mean(1)) / height.mean(1)
