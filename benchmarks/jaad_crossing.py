@@ -567,7 +567,7 @@ def draw_tte(rows):
                             if ((bins == b) & (t["y"] == label)).any() else np.nan
                             for b in range(len(mid))]
                     ax.plot(mid, mean, ls, marker=".", color=f"C{k}",
-                            label=f"{_short(name)}, {'crossers' if label else 'non-crossers'}")
+                            label=_short(name) if label else None)
             ax.set(title=f"JAAD_{subset}, {regime}", xlabel="frames from the last observed "
                    "frame to the event", ylim=(0, 1))
             ax.invert_xaxis()
@@ -673,29 +673,38 @@ def _findings(rows, facts_by_subset):
 
 def _bounds(rows, beh):
     """What a threshold can and cannot do on JAAD_beh, from the test scores' own bounds."""
+    def runs(regime):
+        return [r for r in rows if r["subset"] == "beh" and r["regime"] == regime
+                and r["model"] != "always crossing"]
+
     def best(regime, key):
-        return max((r for r in rows if r["subset"] == "beh" and r["regime"] == regime
-                    and r["model"] != "always crossing"), key=lambda r: r[key])
+        return max(runs(regime), key=lambda r: r[key])
+
+    def side(value, goal):
+        return "above" if value > goal else "below"
 
     trivial = next(r for r in rows if r["subset"] == "beh" and r["model"] == "always crossing")
+    dep = runs("deployable")
     dep_b, dep_f = best("deployable", "auc_rounded_oracle"), best("deployable", "f1_oracle")
     ann_b, ann_f = best("annotated", "auc_rounded_oracle"), best("annotated", "f1_oracle")
     goal_b, goal_f = GOALS_BY["beh"]["auc_rounded"], GOALS_BY["beh"]["f1"]
-    gap = "below" if dep_b["auc_rounded_oracle"] <= goal_b else "above"
+    own_gap = np.mean([r["auc_rounded_oracle"] - r["auc_rounded"] for r in dep])
+    val_gain = np.mean([r["auc_rounded_val_thr"] - r["auc_rounded"] for r in dep])
     return (
         f"Bounds on JAAD_beh: even with the threshold chosen on the test windows themselves, "
         f"the best deployable scores reach {dep_b['auc_rounded_oracle']:.3f} rounded AUC "
-        f"({dep_b['model']}; probability AUC {dep_b['auc']:.3f}) and "
-        f"{dep_f['f1_oracle']:.3f} F1 ({dep_f['model']}), {gap} the goal of {goal_b} rounded "
-        f"AUC; with the annotated attributes {ann_b['auc_rounded_oracle']:.3f} and "
-        f"{ann_f['f1_oracle']:.3f}. The rounded AUC is balanced accuracy, which a threshold "
-        f"moves only along a model's ROC curve, and with balanced class weights the models' "
-        f"own decisions already sit near its best point; reaching {goal_b} needs scores that "
-        f"rank the windows better, not another threshold. F1 follows the label prior: "
-        f"predicting crossing everywhere gives {trivial['f1']:.3f} at the test's "
-        f"{beh['positive_share']['test']:.0%} positives, and F1 > {goal_f} takes a recall near "
-        f"1 with markedly fewer false positives than the ROC curves above offer at that "
-        f"recall.")
+        f"({dep_b['model']}; probability AUC {dep_b['auc']:.3f}), "
+        f"{side(dep_b['auc_rounded_oracle'], goal_b)} the goal of {goal_b}, and "
+        f"{dep_f['f1_oracle']:.3f} F1 ({dep_f['model']}), "
+        f"{side(dep_f['f1_oracle'], goal_f)} the goal of {goal_f}; with the annotated "
+        f"attributes {ann_b['auc_rounded_oracle']:.3f} and {ann_f['f1_oracle']:.3f}. The "
+        f"rounded AUC is balanced accuracy, which a threshold moves only along a model's ROC "
+        f"curve: the deployable models' own decisions lie {own_gap:.3f} below their bound on "
+        f"average, and thresholds chosen on val's {beh['tracks']['val']} tracks change them by "
+        f"{val_gain:+.3f}; a goal above the bound needs scores that rank the windows better, "
+        f"not another threshold. F1 follows the label prior: predicting crossing everywhere "
+        f"gives {trivial['f1']:.3f} at the test's {beh['positive_share']['test']:.0%} "
+        f"positives, so F1 rewards recall more than rounded AUC does.")
 
 
 def report(rows, facts_by_subset, wall_s, seeds, n_boot, published=PUBLISHED):

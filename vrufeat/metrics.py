@@ -426,8 +426,8 @@ def best_threshold(y_true, proba, metric="balanced_accuracy"):
     For choosing a threshold on a validation split: every cut between two
     distinct scores is tried exactly, and the threshold returned lies midway
     between them, so that ``proba >= threshold`` reproduces the best
-    labels. With balanced class weights the best threshold for balanced
-    accuracy (WACV 2021's rounded AUC) is near 0.5, while F1 depends on the
+    labels. With balanced class weights a calibrated model's best threshold for
+    balanced accuracy (WACV 2021's rounded AUC) is near 0.5, while F1 depends on the
     positive share and often prefers another threshold.
 
     Parameters
