@@ -4,7 +4,7 @@ from numbers import Integral
 
 import numpy as np
 from sklearn.metrics import (accuracy_score, average_precision_score,
-                             balanced_accuracy_score, f1_score, roc_auc_score)
+                             balanced_accuracy_score, f1_score, roc_auc_score, roc_curve)
 from sklearn.pipeline import Pipeline
 
 from .boxes import box_centres
@@ -466,21 +466,21 @@ def best_threshold(y_true, proba, metric="balanced_accuracy"):
         raise ValueError(f"y_true must hold both labels 0 and 1, got {np.unique(y_true)[:5]}")
     if not np.isfinite(proba).all():
         raise ValueError("proba must be finite")
-    scores = np.unique(proba)
-    cuts = np.concatenate([[np.nextafter(scores[0], -np.inf)], (scores[:-1] + scores[1:]) / 2,
-                           [np.nextafter(scores[-1], np.inf)]])
-    # Windows predicted positive at each cut, from counts of the scores at or above it.
-    order = np.searchsorted(scores, proba)
-    pos = np.bincount(order, weights=y_true, minlength=len(scores))[::-1].cumsum()[::-1]
-    tot = np.bincount(order, minlength=len(scores))[::-1].cumsum()[::-1]
-    tp, pp = np.append(pos, 0.0), np.append(tot, 0.0)
-    n_pos, n = tp[0], len(y_true)
-    fp = pp - tp
-    tn = (n - n_pos) - fp
+    # roc_curve enumerates every cut (predict 1 where proba >= threshold) with its
+    # true and false positive rates, from which each metric follows.
+    fpr, tpr, thresholds = roc_curve(y_true, proba, drop_intermediate=False)
+    n_pos = float(y_true.sum())
+    n_neg = len(y_true) - n_pos
+    tp, fp = tpr * n_pos, fpr * n_neg
     if metric == "balanced_accuracy":
-        value = (tp / n_pos + tn / (n - n_pos)) / 2
+        value = (tpr + 1 - fpr) / 2
     elif metric == "f1":
-        value = 2 * tp / (pp + n_pos)
+        value = 2 * tp / (tp + fp + n_pos)
     else:
-        value = (tp + tn) / n
-    return float(cuts[int(np.argmax(value))])
+        value = (tp + n_neg - fp) / len(y_true)
+    i = len(value) - 1 - int(np.argmax(value[::-1]))  # the lowest of tied thresholds
+    if i == 0:  # nothing positive: just above the highest score
+        return float(np.nextafter(thresholds[1], np.inf))
+    if i == len(value) - 1:  # everything positive: just below the lowest score
+        return float(np.nextafter(thresholds[i], -np.inf))
+    return float((thresholds[i] + thresholds[i + 1]) / 2)
