@@ -7,7 +7,7 @@ and one :class:`Cell` per task. Adding a model is a function and one line in
 Test windows come from the JAAD default video split (synthetic: a seeded
 split by video); any tuning uses ``GroupKFold`` by video inside train.
 
-Run ``python benchmarks/paper_table.py`` (about 15 minutes on 2 cores) or
+Run ``python benchmarks/paper_table.py`` (about 30 minutes on 2 shared cores) or
 ``--quick`` for a smoke run (a minute; writes nothing).
 """
 
@@ -23,6 +23,7 @@ import torch
 from sklearn import config_context
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.linear_model import LogisticRegression
+from sklearn.metrics import precision_recall_curve
 from sklearn.model_selection import GridSearchCV, GroupKFold
 from sklearn.pipeline import make_pipeline, make_union
 from sklearn.preprocessing import StandardScaler
@@ -30,7 +31,8 @@ from sklearn.preprocessing import StandardScaler
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from benchmarks._report import markdown_table, write_results, write_section  # noqa: E402
+from benchmarks._report import (markdown_table, write_figure, write_results,  # noqa: E402
+                                write_section)
 from estimators import (ActionStates, AttentionOrientationClassifier, CrossingSVM,  # noqa: E402
                         DistractionSVC, GaitClassifier, known_labels, observed_labels)
 from estimators import VRUNetEstimator  # noqa: E402
@@ -68,16 +70,20 @@ class Settings:
     train_stride: int = 10
     test_stride: int = 6
     synthetic_tracks: int = 150
-    max_epochs: int = 15
-    patience: int = 3
-    width: int = 32
+    synthetic_val_tracks: int = 60
+    resnet: dict = field(default_factory=dict)  # ResNet parameters other than their defaults
+    width: int = 32  # VRUNet's filters and hidden units are 2 x width; the speed row's ResNet
     lr: float = 1e-3
+    vrunet_max_epochs: int = 25
+    vrunet_patience: int = 5
     speed_epochs: int = 1
     speed_repeats: int = 6
 
 
-QUICK = Settings(train_stride=40, test_stride=40, synthetic_tracks=30, max_epochs=2,
-                 patience=1, width=8, speed_epochs=1, speed_repeats=2)
+QUICK = Settings(train_stride=40, test_stride=40, synthetic_tracks=30, synthetic_val_tracks=9,
+                 resnet={"max_epochs": 2, "width": 8}, width=8, vrunet_max_epochs=2,
+                 vrunet_patience=1,
+                 speed_epochs=1, speed_repeats=2)
 
 
 @dataclass
@@ -92,7 +98,7 @@ class Split:
     tracks_test: object
     settings: Settings
     crossing_now: np.ndarray  # crossing state at t of each test window, for evaluation only
-    val: object = None  # validation windows (JAAD's val split) for early stopping, or None
+    val: object = None  # VRUNet's early-stopping windows (JAAD's val split, synthetic: own videos)
 
     @property
     def has_pose(self):
@@ -101,19 +107,23 @@ class Split:
 
 @dataclass
 class Cell:
-    """One table cell: the test AP (None when the model cannot run), what it used, details."""
+    """One table cell: the test AP (None when the model cannot run), what it used, details.
+
+    ``curve`` is the test precision-recall curve ``(recall, precision)``, drawn
+    but not written to the JSON.
+    """
 
     ap: float | None
     inputs: str
     extra: dict = field(default_factory=dict)
+    curve: tuple | None = None
 
 
 # -- estimators -------------------------------------------------------------------
 
-def net_params(split, **extra):
-    s = split.settings
-    return dict(max_epochs=s.max_epochs, lr=s.lr, width=s.width, early_stopping=True,
-                patience=s.patience, random_state=0, **extra)
+def net_params(split):
+    """The ResNets' parameters: their defaults (``--quick``: fewer epochs, narrower)."""
+    return {**split.settings.resnet, "random_state": 0}
 
 
 def scene(split):
@@ -163,7 +173,7 @@ def test_cell(split, task, proba, inputs):
     The crossing state at t is used to split the evaluation only: it is never an input.
     """
     y = split.test.y[task]
-    cell = Cell(task_average_precision(task, y, proba), inputs)
+    cell = Cell(task_average_precision(task, y, proba), inputs, curve=pr_curve(task, y, proba))
     if task == "crossing":
         later = split.crossing_now == 0
         cell.extra = {"ap_not_crossing_at_t": task_average_precision(task, y[later],
@@ -171,6 +181,18 @@ def test_cell(split, task, proba, inputs):
                       "n_not_crossing_at_t": int(later.sum()),
                       "positives_not_crossing_at_t": float((y[later] == 1).mean())}
     return cell
+
+
+def pr_curve(task, y, proba):
+    """``(recall, precision)`` on the known labels; ORNT pools its four one-vs-rest problems."""
+    known = y >= 0
+    y, proba = y[known], np.asarray(proba)[known]
+    if task == "orientation":
+        y, score = (y[:, None] == np.arange(proba.shape[1])).ravel(), proba.ravel()
+    else:
+        y, score = y == 1, proba[:, 1]
+    precision, recall, _ = precision_recall_curve(y, score)
+    return recall, precision
 
 
 def predict_task(estimator, X, task):
@@ -308,16 +330,14 @@ def vrunet(split):
     s = split.settings
     train = known_labels(split.train, TASKS, how="any")
     tasks = tuple(t for t in TASKS if (train.y[t] >= 0).any())
-    net = VRUNetEstimator(modalities=mods, tasks=tasks, max_epochs=s.max_epochs, lr=s.lr,
-                          early_stopping=True, patience=s.patience, lr_schedule=None,
-                          filters=2 * s.width, hidden=2 * s.width, batch_size=64,
+    # Distraction is the rarest positive class (24% of synthetic windows): balanced weights.
+    net = VRUNetEstimator(modalities=mods, tasks=tasks, max_epochs=s.vrunet_max_epochs,
+                          lr=s.lr, early_stopping=True, patience=s.vrunet_patience,
+                          lr_schedule=None, filters=2 * s.width, hidden=2 * s.width,
+                          batch_size=64, class_weight={"distraction": "balanced"},
                           random_state=0)
-    # Early stopping on JAAD's val split; on synthetic data on held-out train videos.
-    if split.val is None:
-        net.fit(train.X, train.y, groups=train.groups)
-    else:
-        val = known_labels(split.val, tasks, how="any")
-        net.fit(train.X, train.y, X_val=val.X, y_val=val.y)
+    val = known_labels(split.val, tasks, how="any")
+    net.fit(train.X, train.y, X_val=val.X, y_val=val.y)
     proba = dict(zip(net.tasks_, net.predict_proba(split.test.X)))
     what = f"{' + '.join(mods)} (context: scene, ego action, lane count), multi-task net"
     return {"VRUNet": {t: test_cell(split, t, proba[t], what) if t in proba
@@ -360,11 +380,14 @@ def splits(settings):
     jaad_test = load_jaad(JAAD, subset="beh", split="test")
     synthetic = make_pedestrians(s.synthetic_tracks, random_state=0)
     syn_train, syn_test = synthetic.train_test_split(0.3, random_state=0)
+    # VRUNet's early stopping on synthetic data: 20 videos of their own (4 held-out train
+    # videos made it stop on noise, at epoch ~9).
+    syn_val = make_pedestrians(s.synthetic_val_tracks, random_state=1)
     for data, train, val, test in [("jaad", jaad_train, jaad_val, jaad_test),
-                                   ("synthetic", syn_train, None, syn_test)]:
+                                   ("synthetic", syn_train, syn_val, syn_test)]:
         for obs_len in (15, 30):
             test_ws = windows(obs_len, s.test_stride).transform(test)
-            val_ws = None if val is None else windows(obs_len, s.train_stride).transform(val)
+            val_ws = windows(obs_len, s.train_stride).transform(val)
             yield Split(data, obs_len, windows(obs_len, s.train_stride).transform(train),
                         test_ws, train, test, s, crossing_at_t(test_ws, test), val_ws)
 
@@ -384,7 +407,7 @@ def speed(split):
 
     def plain():
         torch.manual_seed(0)
-        module = ResNet1d(n_features=X.shape[2], n_outputs=2, width=s.width)
+        module = ResNet1d(n_features=X.shape[2], n_outputs=2, width=s.width, stats=True)
         optimizer = torch.optim.Adam(module.parameters(), lr=s.lr)
         loss_fn = torch.nn.CrossEntropyLoss()
         Xt, yt = torch.from_numpy(X), torch.from_numpy(y)
@@ -418,13 +441,51 @@ def speed(split):
 
 # -- report -------------------------------------------------------------------
 
+#: Rows whose precision-recall curves are drawn, and their colours.
+CURVE_ROWS = {"Modular": "C0", "VRUNet": "C3", "Linear on the ResNets' pooled inputs": "C2",
+              "HGB on pooled stats": "C1"}
+
+
+def draw_curves(curves):
+    """``draw(fig)`` of one split's PR curves: a panel per task, a line per row in CURVE_ROWS.
+
+    ``curves`` maps a row name to ``{task: (cell AP, (recall, precision))}``.
+    """
+    def draw(fig):
+        axes = fig.subplots(1, len(TASKS), sharey=True)
+        for ax, task in zip(axes, TASKS):
+            for name, colour in CURVE_ROWS.items():
+                if task in curves.get(name, {}):
+                    ap, (recall, precision) = curves[name][task]
+                    ax.plot(recall, precision, color=colour, drawstyle="steps-post",
+                            label=f"{name.split(' on ')[0]} ({ap:.3f})")
+            ax.set(title=task.upper() + (" (pooled 1-vs-rest)" if task == "orientation" else ""),
+                   xlabel="recall", xlim=(0, 1), ylim=(0, 1.02))
+            ax.legend(fontsize=7, loc="lower left")
+        axes[0].set_ylabel("precision")
+    return draw
+
+
+def figures(curves):
+    """Draw the PR curves of every split; return the Markdown that embeds them."""
+    parts = []
+    for (data, obs_len), by_row in curves.items():
+        parts.append(write_figure(
+            "paper_table", f"pr_{data}_{obs_len}", draw_curves(by_row),
+            f"Test precision-recall curves, {data}, obs {obs_len}", size=(16, 3.6)))
+    return ("\n### Precision-recall curves\n\nOn the test windows, one line per main row "
+            "(legend: the cell's AP). Modular: the ResNets (GAIT, ATTN, ORNT), the SVC (DIST) "
+            "and the XNG SVM; Linear: logistic regression on the ResNets' pooled inputs. "
+            "ORNT's curve pools its four one-vs-rest problems; its AP averages them.\n\n"
+            + "\n\n".join(parts) + "\n")
+
 def fmt(cell):
     if cell is None:
         return "-"
     return "n/a" if cell.ap is None else f"{cell.ap:.3f}"
 
 
-def report(rows, speed_row, settings, wall, write=True):
+def report(rows, speed_row, settings, wall, write=True, curves=None):
     headers = ["model", "data", "obs", "GAIT", "ATTN", "DIST", "ORNT", "XNG"]
     table = []
     for r in rows:
@@ -438,17 +499,21 @@ def report(rows, speed_row, settings, wall, write=True):
               + "; ".join(f"{t.upper()}: {v}" for t, v in r["inputs"].items())
               for r in rows]
     s = settings
+    rn = {**GaitClassifier().get_params(), **s.resnet}
     notes = (
         f"AP as fractions on the test windows (JAAD: default video split, behaviour "
         f"pedestrians; synthetic: `make_pedestrians({s.synthetic_tracks}, random_state=0)` "
         f"split 70/30 by video). Windows as `SlidingWindow.paper` (horizon 30, tracks > 1.5 s, "
         f"no full occlusion) with stride {s.train_stride} on train and {s.test_stride} on "
         f"test; XNG is the crossing state at t + 30. ORNT is one-vs-rest AP averaged over "
-        f"the four classes. Networks: ResNet-10 width {s.width}, Adam lr {s.lr}, at most "
-        f"{s.max_epochs} epochs with early stopping (patience {s.patience}, best weights; "
-        f"the action models on 10% of the train videos held out whole, VRUNet on JAAD's val "
-        f"split, on synthetic data on held-out train videos) instead of the paper's 100-150 "
-        f"epochs at lr 1e-4. XNG SVM's C by GroupKFold(3) over train videos; the SVM learns "
+        f"the four classes. ResNet-10s: the estimators' defaults (width {rn['width']}, Adam "
+        f"lr {rn['lr']}, {rn['max_epochs']} epochs, no early stopping) instead of the paper's "
+        f"width 64, 100-150 epochs at lr 1e-4. VRUNet: filters and hidden units "
+        f"{2 * s.width}, Adam lr {s.lr}, at most {s.vrunet_max_epochs} epochs with early "
+        f"stopping (patience {s.vrunet_patience}, best weights) on JAAD's val split, on "
+        f"synthetic data on `make_pedestrians({s.synthetic_val_tracks}, random_state=1)` (videos "
+        f"of their own), class-balanced distraction loss. XNG SVM's C by GroupKFold(3) over "
+        f"train videos; the SVM learns "
         f"from out-of-fold action states (`ActionStates.fit_transform`, 3 folds by video) and "
         f"its probability sigmoid from folds by video. The paper's rows used a "
         f"random 60/20/20 split over overlapping windows, so they are not comparable with "
@@ -485,6 +550,8 @@ def report(rows, speed_row, settings, wall, write=True):
         "within 1 s:\n\n" + markdown_table(later, list(later[0])) if later else "")
     md = (markdown_table(table + paper, headers) + "\n\n" + notes + limits_md
           + "\n\nInputs per cell:\n\n" + "\n".join(inputs) + "\n" + speed_md)
+    if write and curves:
+        md += figures(curves)
     if write:
         write_section("paper_table", md, wall)
     return md
@@ -493,7 +560,7 @@ def report(rows, speed_row, settings, wall, write=True):
 def run(settings, write=True):
     start = time.perf_counter()
     torch.set_num_threads(1)
-    rows, speed_row = [], None
+    rows, speed_row, curves = [], None, {}
     for split in splits(settings):
         for obs_lens, fn in ROWS:
             if split.obs_len not in obs_lens:
@@ -507,6 +574,9 @@ def run(settings, write=True):
                 row.update({COLUMNS[t]: cells[t].ap if t in cells else None for t in TASKS})
                 row.update({f"{t}_{k}": v for t, c in cells.items() for k, v in c.extra.items()})
                 rows.append(row)
+                if name in CURVE_ROWS:
+                    curves.setdefault((split.data, split.obs_len), {})[name] = {
+                        t: (c.ap, c.curve) for t, c in cells.items() if c.curve is not None}
                 print(f"{name:32s} {split.data:9s} obs {split.obs_len:2d} " + " ".join(
                     f"{t[:4].upper()} {fmt(cells.get(t))}" for t in TASKS)
                     + f"  ({row['fit_s']:.0f} s)", flush=True)
@@ -518,7 +588,7 @@ def run(settings, write=True):
     if write:
         write_results("paper_table", {"rows": rows, "speed": speed_row, "paper": PAPER,
                                       "settings": settings.__dict__, "wall_s": wall})
-    print(report(rows, speed_row, settings, wall, write))
+    print(report(rows, speed_row, settings, wall, write, curves))
 
 
 def main():

@@ -21,7 +21,10 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
     label is unknown (-1) for one task still trains the others (its term is
     masked out). That holds for labels read from a mapping ``y``
     (``WindowSet.y``); in a plain array ``y`` every value is a class, as in
-    scikit-learn. Inputs as :class:`GaitClassifier`.
+    scikit-learn. Inputs and defaults as :class:`GaitClassifier`, not the
+    paper's (width 64, lr 1e-4, 150 epochs), for the same reason: that
+    network overfits and loses to logistic regression on the pooled,
+    standardised features, which the default heads see too (``input_stats``).
 
     Parameters
     ----------
@@ -30,12 +33,12 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
         columns of a 2D ``y``, of ``predict`` and of ``predict_proba``.
     task_weights : tuple of float or None, default=None
         Loss weight of each task; None weighs them equally.
-    lr : float, default=1e-4
-        Adam's learning rate.
+    lr : float, default=1e-3
+        Adam's learning rate (the paper's 1e-4 needs far more epochs).
     batch_size : int, default=32
         Windows per batch.
-    max_epochs : int, default=150
-        Training epochs at most (the paper's 150).
+    max_epochs : int, default=15
+        Training epochs at most (the paper's 150 overfit).
     class_weight : None, "balanced", dict or list, default=None
         Class weights of every task's loss, or a list with one entry
         (None, "balanced" or a dict) per task.
@@ -48,10 +51,13 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
         Held-out fraction for early stopping (not stratified).
     patience : int, default=10
         Epochs without improvement before stopping.
-    width : int, default=64
-        Channels of the first ResNet stage.
+    width : int, default=16
+        Channels of the first ResNet stage (the paper's 64 overfits).
     dropout : float, default=0.0
         Dropout before the heads.
+    input_stats : bool, default=True
+        Feed the heads the input's statistics over time, as
+        :class:`GaitClassifier`.
     device : str, default="cpu"
         Torch device.
     random_state : int, RandomState instance or None, default=None
@@ -102,13 +108,14 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
         "class_weight": [StrOptions({"balanced"}), dict, list, tuple, None],
         "width": [Interval(Integral, 1, None, closed="left")],
         "dropout": [Interval(Real, 0, 1, closed="left")],
+        "input_stats": ["boolean"],
     }
     _stratify = False
 
-    def __init__(self, tasks=("attention", "orientation"), task_weights=None, lr=1e-4,
-                 batch_size=32, max_epochs=150, class_weight=None, early_stopping=False,
-                 validation_fraction=0.1, patience=10, width=64, dropout=0.0, device="cpu",
-                 random_state=None, verbose=0):
+    def __init__(self, tasks=("attention", "orientation"), task_weights=None, lr=1e-3,
+                 batch_size=32, max_epochs=15, class_weight=None, early_stopping=False,
+                 validation_fraction=0.1, patience=10, width=16, dropout=0.0, input_stats=True,
+                 device="cpu", random_state=None, verbose=0):
         self.tasks = tasks
         self.task_weights = task_weights
         self.lr = lr
@@ -120,6 +127,7 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
         self.patience = patience
         self.width = width
         self.dropout = dropout
+        self.input_stats = input_stats
         self.device = device
         self.random_state = random_state
         self.verbose = verbose
@@ -211,7 +219,8 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
     def _module_params(self, X, y):
         return ResNet1d, {"n_features": X.shape[2],
                           "n_outputs": [len(c) for c in self._classes_per_task()],
-                          "width": self.width, "dropout": self.dropout}
+                          "width": self.width, "dropout": self.dropout,
+                          "stats": self.input_stats}
 
     def _criterion_params(self, y):
         cw = self.class_weight

@@ -21,14 +21,27 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
     one frame per window; 4D input ``(n, T, a, b)`` is flattened to
     ``(n, T, a * b)``. Training minimises the cross-entropy with Adam.
 
+    The defaults are not the paper's (width 64, lr 1e-4, 100 epochs): with
+    1.75 M weights and a few thousand overlapping windows of a few hundred
+    pedestrians with noisy labels, that network overfits (on synthetic pose
+    the test AP falls after about 5 epochs), and logistic regression on the
+    standardised temporal statistics of the same features
+    (``TemporalPooling``) scored a higher test AP. The default network is
+    narrower (width 16, 110 k weights; 15 epochs at lr 1e-3, about 3 times
+    faster) and its head also sees those statistics (``input_stats``), so
+    that it holds the linear model. On small synthetic data sets that raised
+    its test AP (attention most) but it still does not beat the linear
+    model reliably. Tune ``width`` and ``max_epochs`` (or use
+    ``early_stopping`` with ``groups``) on your data.
+
     Parameters
     ----------
-    lr : float, default=1e-4
-        Adam's learning rate (the paper's).
+    lr : float, default=1e-3
+        Adam's learning rate (the paper's 1e-4 needs far more epochs).
     batch_size : int, default=32
         Windows per batch (the paper's).
-    max_epochs : int, default=100
-        Training epochs at most (the paper's 100).
+    max_epochs : int, default=15
+        Training epochs at most (the paper's 100 overfit).
     class_weight : dict, "balanced" or None, default=None
         Class weights of the loss.
     early_stopping : bool, default=False
@@ -40,10 +53,15 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
         Held-out fraction for early stopping.
     patience : int, default=10
         Epochs without improvement before stopping.
-    width : int, default=64
-        Channels of the first ResNet stage (then 2x, 4x, 8x).
+    width : int, default=16
+        Channels of the first ResNet stage (then 2x, 4x, 8x; the paper's 64
+        overfits).
     dropout : float, default=0.0
         Dropout before the head.
+    input_stats : bool, default=True
+        Feed the head the batch-normalised mean, standard deviation, minimum,
+        maximum and mean first difference over time of every input feature
+        beside the convolutions' features (``ResNet1d(stats=True)``).
     device : str, default="cpu"
         Torch device.
     random_state : int, RandomState instance or None, default=None
@@ -85,11 +103,12 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
         "class_weight": [dict, StrOptions({"balanced"}), None],
         "width": [Interval(Integral, 1, None, closed="left")],
         "dropout": [Interval(Real, 0, 1, closed="left")],
+        "input_stats": ["boolean"],
     }
 
-    def __init__(self, lr=1e-4, batch_size=32, max_epochs=100, class_weight=None,
-                 early_stopping=False, validation_fraction=0.1, patience=10, width=64,
-                 dropout=0.0, device="cpu", random_state=None, verbose=0):
+    def __init__(self, lr=1e-3, batch_size=32, max_epochs=15, class_weight=None,
+                 early_stopping=False, validation_fraction=0.1, patience=10, width=16,
+                 dropout=0.0, input_stats=True, device="cpu", random_state=None, verbose=0):
         self.lr = lr
         self.batch_size = batch_size
         self.max_epochs = max_epochs
@@ -99,6 +118,7 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
         self.patience = patience
         self.width = width
         self.dropout = dropout
+        self.input_stats = input_stats
         self.device = device
         self.random_state = random_state
         self.verbose = verbose
@@ -158,7 +178,8 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
 
     def _module_params(self, X, y):
         return ResNet1d, {"n_features": X.shape[2], "n_outputs": len(self.classes_),
-                          "width": self.width, "dropout": self.dropout}
+                          "width": self.width, "dropout": self.dropout,
+                          "stats": self.input_stats}
 
     def _criterion_params(self, y):
         weight = self._loss_weights(self.class_weight, self.classes_, y)

@@ -98,3 +98,28 @@ def assert_grid_search(pipe, grid, X, y, groups, scoring=None):
     scores = search.cv_results_["mean_test_score"]
     assert len(scores) == len(list(search.cv_results_["params"])) and np.all(np.isfinite(scores))
     return search
+
+
+def pose_windows(n_tracks, seed, obs_len=15):
+    """Train and test windows of synthetic pedestrians, split 70/30 by video (not by window)."""
+    from vrufeat.datasets import make_pedestrians
+    from vrufeat.windows import SlidingWindow
+
+    train, test = make_pedestrians(n_tracks, random_state=seed).train_test_split(
+        0.3, random_state=seed)
+    windows = SlidingWindow.paper(obs_len).set_params(stride=10)
+    return windows.transform(train), windows.transform(test)
+
+
+def pooled_linear_ap(features, task, train, test):
+    """Test AP of logistic regression on the standardised ``TemporalPooling`` of ``features``."""
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    from vrufeat.metrics import task_average_precision
+    from vrufeat.temporal import TemporalPooling
+
+    linear = make_pipeline(clone(features), TemporalPooling(), StandardScaler(),
+                           LogisticRegression(max_iter=1000)).fit(train.X, train.y[task])
+    return task_average_precision(task, test.y[task], linear.predict_proba(test.X))

@@ -9,10 +9,13 @@ from sklearn.preprocessing import FunctionTransformer
 
 from _estimator_helpers import (assert_clone_and_params, assert_deterministic,
                                 assert_grid_search, assert_nan_points_to_imputer,
-                                assert_not_fitted, assert_roundtrips, assert_shape_errors)
+                                assert_not_fitted, assert_roundtrips, assert_shape_errors,
+                                pooled_linear_ap, pose_windows)
 from estimators import AttentionOrientationClassifier
 from estimators.nn import MultiTaskCrossEntropy
-from vrufeat.metrics import make_task_scorer
+from vrufeat.metrics import make_task_scorer, task_average_precision
+from vrufeat.pose import HeadKeypoints
+from vrufeat.temporal import TemporalImputer
 
 FAST = dict(max_epochs=15, width=8, lr=1e-2, batch_size=32, random_state=0)
 
@@ -53,6 +56,25 @@ def test_learns_both_tasks_with_unknown_labels(data):
     for task in clf.tasks_:
         ap = make_task_scorer(task)(clf, Xt, {"attention": Yt[:, 0], "orientation": Yt[:, 1]})
         assert ap > 0.9
+
+
+@pytest.mark.xfail(reason="issue 13: on this seed the default heads' APs are 0.65 "
+                          "(attention) and 0.82 (orientation) against the linear models' "
+                          "0.73 and 0.84", strict=False)
+def test_defaults_beat_a_linear_model_on_pooled_head_keypoints():
+    """On synthetic pose split by video, both default heads beat their linear baselines.
+
+    The baselines (benchmarks/paper_table.py's): logistic regression per task
+    on the standardised temporal statistics of the same head keypoints. 100
+    tracks (about 600 train windows) keep the test under a minute.
+    """
+    train, test = pose_windows(100, seed=3)
+    features = make_pipeline(HeadKeypoints(), TemporalImputer())
+    deep = make_pipeline(features, AttentionOrientationClassifier(random_state=0))
+    probas = deep.fit(train.X, train.y).predict_proba(test.X)
+    for task, proba in zip(deep[-1].tasks_, probas):
+        ap = task_average_precision(task, test.y[task], proba)
+        assert ap > pooled_linear_ap(features, task, train, test), task
 
 
 def test_mapping_y_and_1d_y(data):

@@ -48,7 +48,7 @@ DATA_FREE_CHECKS = ("check_estimator_cloneable", "check_estimator_tags_renamed",
                     "check_no_attributes_set_in_init", "check_parameters_default_constructible",
                     "check_get_params_invariance", "check_set_params",
                     "check_do_not_raise_errors_in_init_or_set_params", "check_mixin_order")
-#: Fast settings for the checks (the defaults train 100-150 epochs).
+#: Fast settings for the checks (smaller and quicker than the defaults).
 FAST = {"max_epochs": 5, "width": 4, "lr": 5e-2, "batch_size": 64}
 #: Per-class settings for the checks, with the reason.
 CHECK_PARAMS = {

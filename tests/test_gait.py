@@ -8,9 +8,13 @@ from sklearn.preprocessing import FunctionTransformer
 
 from _estimator_helpers import (assert_clone_and_params, assert_deterministic,
                                 assert_grid_search, assert_nan_points_to_imputer,
-                                assert_not_fitted, assert_roundtrips, assert_shape_errors)
+                                assert_not_fitted, assert_roundtrips, assert_shape_errors,
+                                pooled_linear_ap, pose_windows)
 from estimators import GaitClassifier
 from estimators.nn import ResNet1d
+from vrufeat.metrics import task_average_precision
+from vrufeat.pose import LegGeometry
+from vrufeat.temporal import TemporalImputer
 
 FAST = dict(max_epochs=12, width=8, lr=1e-2, batch_size=32, random_state=0)
 
@@ -46,6 +50,22 @@ def test_learns_a_temporal_pattern(data):
     assert clf.n_iter_ == FAST["max_epochs"]
     assert clf.classes_.tolist() == [0, 1] and clf.input_shape_ == (15, 6)
     assert clf.n_features_in_ == 15
+
+
+@pytest.mark.xfail(reason="issue 13: on this seed the default ResNet's gait AP is 0.73 "
+                          "against the linear model's 0.78", strict=False)
+def test_defaults_beat_a_linear_model_on_pooled_leg_geometry():
+    """On synthetic pose split by video, the default ResNet beats the ResNet's linear baseline.
+
+    The baseline (benchmarks/paper_table.py's): logistic regression on the
+    standardised temporal statistics of the same leg geometry. 100 tracks
+    (about 600 train windows) keep the test under a minute.
+    """
+    train, test = pose_windows(100, seed=3)
+    features = make_pipeline(LegGeometry(), TemporalImputer())
+    deep = make_pipeline(features, GaitClassifier(random_state=0)).fit(train.X, train.y["gait"])
+    ap = task_average_precision("gait", test.y["gait"], deep.predict_proba(test.X))
+    assert ap > pooled_linear_ap(features, "gait", train, test)
 
 
 def test_string_labels_and_mapping_y(data):
@@ -158,3 +178,6 @@ def test_resnet_shapes_and_heads():
     linears = [m for m in net.modules() if isinstance(m, torch.nn.Linear)]
     assert len(convs) == 9 and len(linears) == 3  # 9 conv layers + the head: ResNet-10
     assert tuple(ResNet1d(6, 2, width=4)(torch.zeros(2, 1, 6)).shape) == (2, 2)
+    with_stats = ResNet1d(6, 2, width=4, stats=True)
+    assert with_stats.heads[0].in_features == 8 * 4 + 5 * 6
+    assert torch.isfinite(with_stats(torch.rand(2, 1, 6))).all()  # one frame: std, diff 0

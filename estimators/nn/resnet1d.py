@@ -1,6 +1,10 @@
 """A 1D ResNet-10 over time for window sequences, with one or several linear heads."""
 
+import torch
 from torch import nn
+
+#: Statistics over time of each input feature that ``ResNet1d(stats=True)`` feeds its heads.
+STATS = ("mean", "std", "min", "max", "diff_mean")
 
 
 class BasicBlock1d(nn.Module):
@@ -45,6 +49,13 @@ class ResNet1d(nn.Module):
     Windows are short (15-30 frames), so unlike the image ResNet the stem
     keeps the full time resolution and there is no max pooling.
 
+    With ``stats=True`` the heads also see the batch-normalised statistics
+    over time of every input feature (``STATS``: mean, standard deviation,
+    minimum, maximum, mean first difference), the inputs of a linear model
+    on ``vrufeat.temporal.TemporalPooling``: the network holds that linear
+    model, which on a few hundred noisy tracks the convolutions alone did
+    not match.
+
     Parameters
     ----------
     n_features : int
@@ -55,18 +66,20 @@ class ResNet1d(nn.Module):
         Channels of the first stage.
     dropout : float, default=0.0
         Dropout before the heads.
+    stats : bool, default=False
+        Also feed the heads the input's statistics over time.
 
     Examples
     --------
     >>> import torch
     >>> from estimators.nn import ResNet1d
-    >>> net = ResNet1d(n_features=6, n_outputs=[2, 4], width=8).eval()
+    >>> net = ResNet1d(n_features=6, n_outputs=[2, 4], width=8, stats=True).eval()
     >>> attention, orientation = net(torch.zeros(3, 15, 6))
     >>> tuple(attention.shape), tuple(orientation.shape)
     ((3, 2), (3, 4))
     """
 
-    def __init__(self, n_features, n_outputs=2, width=64, dropout=0.0):
+    def __init__(self, n_features, n_outputs=2, width=64, dropout=0.0, stats=False):
         super().__init__()
         self.single = isinstance(n_outputs, int)
         sizes = [n_outputs] if self.single else list(n_outputs)
@@ -80,12 +93,24 @@ class ResNet1d(nn.Module):
             channels = w
         self.blocks = nn.Sequential(*blocks)
         self.dropout = nn.Dropout(dropout)
+        self.stats = nn.BatchNorm1d(len(STATS) * n_features) if stats else None
+        if stats:
+            channels += len(STATS) * n_features
         self.heads = nn.ModuleList(nn.Linear(channels, k) for k in sizes)
 
     def embed(self, x):
-        """The pooled features ``(batch, 8 width)`` of input ``(batch, T, F)``."""
-        x = self.blocks(self.stem(x.transpose(1, 2)))
-        return self.dropout(x.mean(dim=2))
+        """The features ``(batch, 8 width)`` of input ``(batch, T, F)`` that the heads see.
+
+        With ``stats``, the normalised ``STATS`` of each input feature follow.
+        """
+        z = self.blocks(self.stem(x.transpose(1, 2)))
+        z = self.dropout(z.mean(dim=2))
+        if self.stats is None:
+            return z
+        diff = x.diff(dim=1).mean(dim=1) if x.shape[1] > 1 else torch.zeros_like(x[:, 0])
+        s = torch.cat([x.mean(dim=1), x.std(dim=1, correction=0), x.amin(dim=1),
+                       x.amax(dim=1), diff], dim=1)
+        return torch.cat([z, self.stats(s)], dim=1)
 
     def forward(self, x):
         z = self.embed(x)
