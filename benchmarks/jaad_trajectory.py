@@ -55,7 +55,7 @@ TRAIN_STRIDE = 2
 VEHICLE = ("stopped", "moving slow", "moving fast", "decelerating", "accelerating")
 HEIGHT_BINS = (0, 50, 100, 200, np.inf)
 #: VRUNet's CPU settings (DESIGN: the paper's 500 epochs at lr 1e-5 take days here).
-VRUNET_CPU = dict(filters=64, hidden=64, lr=1e-3, batch_size=64, lr_schedule="cosine",
+VRUNET_CPU = dict(filters=64, hidden=64, lr=2e-3, batch_size=128, lr_schedule="cosine",
                   random_state=0)
 VRUNET_EPOCHS = 8
 #: The action heads of the multi-task row (the labels JAAD has for every pedestrian).
@@ -78,9 +78,8 @@ def candidates(quick, dataset="jaad"):
         context = "box + context (scene, ego action)"
         vr_context = dict(modalities=("box", "context"), **vr)
         bt_ego = ("box + ego action", BoxTrajectoryRegressor(**bt))
+    # VRUNet on boxes alone is left out: each VRUNet fit is the bulk of the run.
     return [
-        ("VRUNet trajectory head", "box",
-         VRUNetEstimator(modalities=("box",), tasks=(), **vr)),
         ("VRUNet trajectory head", context, VRUNetEstimator(tasks=(), **vr_context)),
         (multi, context, VRUNetEstimator(tasks=MULTI_TASKS, **vr_context)),
         ("BoxTrajectoryRegressor", "box", BoxTrajectoryRegressor(ego_column=None, **bt)),
@@ -185,7 +184,7 @@ def main(argv=None):
     parser.add_argument("--dataset", choices=("jaad", "pie"), default="jaad")
     parser.add_argument("--pie", default=str(_pie.DEFAULT), help="PIE annotations folder")
     parser.add_argument("--quick", action="store_true", help="smoke run on a subset")
-    parser.add_argument("--n-jobs", type=int, default=2, help="parallel fits")
+    parser.add_argument("--n-jobs", type=int, default=4, help="parallel fits")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     torch.set_num_threads(1)  # the machine is shared: two threads would contend
@@ -246,9 +245,8 @@ def main(argv=None):
     label = f"{rows[best]['model']} ({rows[best]['inputs']})"
     details = (breakdown(models[best][2], test, label)
                + breakdown(cv, test, rows[0]["model"]))
-    single, multi = (next(i for i, r in enumerate(rows) if r["model"].startswith(prefix)
-                          and r["inputs"] != "box") for prefix in ("VRUNet trajectory",
-                                                                    "VRUNet multi"))
+    single, multi = (next(i for i, r in enumerate(rows) if r["model"].startswith(prefix))
+                     for prefix in ("VRUNet trajectory", "VRUNet multi"))
     vrunet = min((i for i, r in enumerate(rows) if r["model"].startswith("VRUNet")),
                  key=lambda i: rows[i]["val_mse_1.5"])
     dedicated = min((i for i, r in enumerate(rows) if r["model"].startswith("BoxTraj")),
