@@ -230,10 +230,10 @@ def main(argv=None):
                in zip(specs, fitted)]
 
     rows, predictions = [], []
-    for name, inputs, model, wall in models:
+    for model_name, inputs, model, wall in models:
         pred = model.predict_trajectory(test.X)
         predictions.append(pred)
-        row = {"model": name, "inputs": inputs, "fit_s": wall}
+        row = {"model": model_name, "inputs": inputs, "fit_s": wall}
         row.update(trajectory_errors(test.y["trajectory"], pred))
         row.update({f"val_{k}": v for k, v in errors_of(model, val).items()})
         row["mse_per_frame"] = np.square(pred - test.y["trajectory"]).mean(axis=(0, 2)).tolist()
