@@ -752,9 +752,9 @@ and {facts_by_subset['all']['tracks']['val']} JAAD_all tracks). Seeds {list(seed
 are mean ± std over the seeds; deterministic models (std 0) were fitted once. `auc` is on
 probabilities; `auc_rounded` (the benchmark's AUC) is on the predicted labels and so equals
 balanced accuracy. VRUNetEstimator stops early on the val split (`X_val`, `y_val`; at most
-40 epochs, patience 4, best weights restored). The CrossingSVM pipeline gets the train videos as `groups`: ActionStates gives
-the SVM out-of-fold states (5 group folds) and the SVM's probability calibration keeps
-videos whole.
+40 epochs, patience 4, best weights restored). The CrossingSVM pipeline gets the train
+videos as `groups`: ActionStates gives the SVM out-of-fold states (5 group folds) and the
+SVM's probability calibration keeps videos whole.
 
 Regimes: **deployable** reads boxes, the per-frame traffic annotations (crosswalk, signs,
 traffic light) and the ego-vehicle action; **annotated** adds the attributes intersection,
