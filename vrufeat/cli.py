@@ -14,12 +14,13 @@ from sklearn.pipeline import make_pipeline
 
 from .datasets import load_jaad, load_sample, make_pedestrians
 from .stream import StreamPredictor
-from .video import MOTDetections, draw_overlay, track_video, write_video
+from .video import (MOTDetections, draw_overlay, read_mot_detections, track_video,
+                    write_video)
 from .windows import SlidingWindow
 
 DETECTIONS_HELP = """\
 per-frame tracked pedestrians: a MOT Challenge file (det.txt / gt.txt lines
-"frame,id,x,y,w,h,..."; frame 1 is the video's first frame) or a JSON list of
+"frame,id,x,y,w,h,score,..."; frame 1 is the video's first frame) or a JSON list of
 {"frame": int (0 = first frame), "ids": [...], "boxes": [[x1, y1, x2, y2], ...],
 "poses": [[[x, y, visibility] * 17], ...] (optional)}"""
 
@@ -224,23 +225,14 @@ def read_detections(path):
         raise FileNotFoundError(f"detections file not found: {path}")
     if path.suffix.lower() == ".json":
         return _read_json_detections(path)
-    try:
-        rows = np.loadtxt(path, delimiter=",", ndmin=2, dtype=np.float64)
-    except ValueError as exc:
-        raise ValueError(f"{path} is not a MOT file (frame,id,x,y,w,h,...): {exc}") from None
-    if rows.size == 0:
-        raise ValueError(f"{path} holds no detections")
-    if rows.shape[1] < 6:
-        raise ValueError(f"{path}: MOT lines need at least frame,id,x,y,w,h; got "
-                         f"{rows.shape[1]} columns")
-    if (rows[:, 1] < 0).any():
-        raise ValueError(f"{path}: every detection needs a track id >= 0 (an untracked "
-                         "det.txt has id -1; track it first)")
     out = {}
-    for frame in np.unique(rows[:, 0]).astype(int):
-        sel = rows[rows[:, 0] == frame]
-        x, y, w, h = sel[:, 2], sel[:, 3], sel[:, 4], sel[:, 5]
-        out[frame - 1] = ([int(i) for i in sel[:, 1]], np.stack([x, y, x + w, y + h], 1), None)
+    for frame, (boxes, _, ids) in read_mot_detections(path, ids=True).items():
+        if (ids < 0).any():
+            raise ValueError(f"{path}: every detection needs a track id >= 0 (an untracked "
+                             "det.txt has id -1; track it first)")
+        out[frame] = (ids.tolist(), boxes.astype(np.float64), None)
+    if not out:
+        raise ValueError(f"{path} holds no detections")
     return out
 
 

@@ -146,11 +146,12 @@ class MOTDetections:
         return self._table().get(int(frame), empty)
 
 
-def read_mot_detections(path, first_frame=1, min_score=-np.inf):
+def read_mot_detections(path, first_frame=1, min_score=-np.inf, ids=False):
     """Read a MOT Challenge ``det.txt`` into ``{frame: (boxes, scores)}``.
 
     Frames are the video's own numbers (the file's minus ``first_frame``);
-    boxes are x1, y1, x2, y2 in pixels.
+    boxes are x1, y1, x2, y2 in pixels. With ``ids=True`` each frame also
+    gets the file's track ids, ``(boxes, scores, ids)`` (-1 where untracked).
 
     Examples
     --------
@@ -189,4 +190,6 @@ def read_mot_detections(path, first_frame=1, min_score=-np.inf):
     for frame in np.unique(frames):
         at = frames == frame
         out[int(frame)] = (boxes[at].astype(np.float32), table[at, 6].astype(np.float32))
+        if ids:
+            out[int(frame)] += (table[at, 1].astype(np.int64),)
     return out
