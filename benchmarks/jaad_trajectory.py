@@ -98,9 +98,8 @@ def errors_of(model, ws):
     return trajectory_errors(ws.y["trajectory"], model.predict_trajectory(ws.X))
 
 
-def breakdown(model, ws, name):
-    """Errors by horizon, by the vehicle's action and by the pedestrian's box height."""
-    pred = model.predict_trajectory(ws.X)
+def breakdown(pred, ws, name):
+    """Errors of predictions ``pred`` of windows ``ws`` by horizon, ego action and box height."""
     true = ws.y["trajectory"]
     sq = np.square(pred - true).mean(axis=2)  # (n, 45): MSE over the corners per frame
     rows = [{"model": name, "group": "horizon", "value": f"frame {f} ({f / 30:.1f} s)",
@@ -243,8 +242,8 @@ def main(argv=None):
     best = min(range(1, len(rows)), key=lambda i: rows[i]["val_mse_1.5"])
     rows[best]["selected_on_val"] = True
     label = f"{rows[best]['model']} ({rows[best]['inputs']})"
-    details = (breakdown(models[best][2], test, label)
-               + breakdown(cv, test, rows[0]["model"]))
+    details = (breakdown(predictions[best], test, label)
+               + breakdown(predictions[0], test, rows[0]["model"]))
     single, multi = (next(i for i, r in enumerate(rows) if r["model"].startswith(prefix))
                      for prefix in ("VRUNet trajectory", "VRUNet multi"))
     vrunet = min((i for i, r in enumerate(rows) if r["model"].startswith("VRUNet")),
