@@ -330,8 +330,8 @@ class VRUNetModule(nn.Module):
         if not (self.training and self.flip):
             return self._outputs(inputs, scene_id, traj_scale)
         if scene_id is None:
-            n = len(next(v for v in inputs.values() if v is not None))
-            flipped = torch.rand(n, device=self._device(inputs)) < 0.5
+            first = next(v for v in inputs.values() if v is not None)
+            flipped = torch.rand(len(first), device=first.device) < 0.5
         else:  # one draw per scene mask, so that its windows share one (mirrored) mask
             flipped = (torch.rand(int(scene_id.max()) + 1, device=scene_id.device)
                        < 0.5)[scene_id]
@@ -342,10 +342,6 @@ class VRUNetModule(nn.Module):
         back = self._unmirror(logits, traj)
         return tuple(torch.where(_per_window(flipped, a), b, a)
                      for a, b in zip((*logits, traj), back))
-
-    @staticmethod
-    def _device(inputs):
-        return next(v for v in inputs.values() if v is not None).device
 
     @staticmethod
     def _mirror(inputs):
