@@ -400,7 +400,9 @@ def speed(split):
     train = known_labels(split.train, "gait")
     X = BoxFeatures().fit_transform(train.X)
     y = train.y["gait"].astype(np.int64)
-    params = dict(max_epochs=s.speed_epochs, width=s.width, lr=s.lr, random_state=0)
+    # One network, as the plain loop trains (the default is an ensemble).
+    params = dict(max_epochs=s.speed_epochs, width=s.width, lr=s.lr, n_members=1,
+                  linear_weight=0.0, random_state=0)
 
     def wrapper():
         GaitClassifier(**params).fit(X, y)

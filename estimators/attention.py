@@ -9,10 +9,11 @@ from sklearn.utils.validation import check_consistent_length
 
 from ._base import BaseNetClassifier
 from ._labels import UNKNOWN, task_labels
+from ._resnet_ensemble import LinearMemberMixin
 from .nn import MultiTaskCrossEntropy, ResNet1d
 
 
-class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
+class AttentionOrientationClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
     """1D ResNet-10 with one head per task, by default attention and orientation (the paper's).
 
     The paper feeds the head keypoints of ``vrufeat.pose.HeadKeypoints``
@@ -24,7 +25,8 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
     scikit-learn. Inputs and defaults as :class:`GaitClassifier`, not the
     paper's (width 64, lr 1e-4, 150 epochs), for the same reason: that
     network overfits and loses to logistic regression on the pooled,
-    standardised features, which the default heads see too (``input_stats``).
+    standardised features, so the default model is the same ensemble of three
+    networks and that logistic regression (per task).
 
     Parameters
     ----------
@@ -57,6 +59,11 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
         Dropout before the heads.
     input_stats : bool, default=True
         Feed the heads the input's statistics over time, as
+        :class:`GaitClassifier`.
+    n_members : int, default=3
+        Networks in the ensemble, as :class:`GaitClassifier`.
+    linear_weight : float in [0, 1), default=0.5
+        Weight of the linear member (one logistic regression per task), as
         :class:`GaitClassifier`.
     device : str, default="cpu"
         Torch device.
@@ -109,13 +116,15 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
         "width": [Interval(Integral, 1, None, closed="left")],
         "dropout": [Interval(Real, 0, 1, closed="left")],
         "input_stats": ["boolean"],
+        "n_members": [Interval(Integral, 1, None, closed="left")],
+        "linear_weight": [Interval(Real, 0, 1, closed="left")],
     }
     _stratify = False
 
     def __init__(self, tasks=("attention", "orientation"), task_weights=None, lr=1e-3,
                  batch_size=32, max_epochs=15, class_weight=None, early_stopping=False,
                  validation_fraction=0.1, patience=10, width=16, dropout=0.0, input_stats=True,
-                 device="cpu", random_state=None, verbose=0):
+                 n_members=3, linear_weight=0.5, device="cpu", random_state=None, verbose=0):
         self.tasks = tasks
         self.task_weights = task_weights
         self.lr = lr
@@ -128,6 +137,8 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
         self.width = width
         self.dropout = dropout
         self.input_stats = input_stats
+        self.n_members = n_members
+        self.linear_weight = linear_weight
         self.device = device
         self.random_state = random_state
         self.verbose = verbose
@@ -220,13 +231,20 @@ class AttentionOrientationClassifier(ClassifierMixin, BaseNetClassifier):
         return ResNet1d, {"n_features": X.shape[2],
                           "n_outputs": [len(c) for c in self._classes_per_task()],
                           "width": self.width, "dropout": self.dropout,
-                          "stats": self.input_stats}
+                          "stats": self.input_stats,
+                          "members": self.n_members, "linear_weight": self.linear_weight}
 
-    def _criterion_params(self, y):
+    def _head_class_weights(self, y):
         cw = self.class_weight
         per_task = list(cw) if isinstance(cw, (list, tuple)) else [cw] * len(self.tasks_)
-        weights = [self._loss_weights(w, c, y[:, j])
-                   for j, (w, c) in enumerate(zip(per_task, self._classes_per_task()))]
+        return [self._loss_weights(w, c, y[:, j])
+                for j, (w, c) in enumerate(zip(per_task, self._classes_per_task()))]
+
+    def _trained_heads(self):
+        return None if self.task_weights is None else [w > 0 for w in self.task_weights]
+
+    def _criterion_params(self, y):
+        weights = self._head_class_weights(y)
         task_weights = self.task_weights or [1.0] * len(self.tasks_)
         return MultiTaskCrossEntropy, {"task_weights": list(task_weights),
                                        "class_weights": weights}

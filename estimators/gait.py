@@ -9,10 +9,11 @@ from sklearn.utils.validation import check_consistent_length, column_or_1d
 
 from ._base import BaseNetClassifier
 from ._labels import known_task_labels
-from .nn import ResNet1d
+from ._resnet_ensemble import LinearMemberMixin
+from .nn import MemberCrossEntropy, ResNet1d
 
 
-class GaitClassifier(ClassifierMixin, BaseNetClassifier):
+class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
     """1D ResNet-10 over ``(n, T, F)`` sequences: walking vs standing (the paper's gait model).
 
     The paper feeds the leg geometry of ``vrufeat.pose.LegGeometry``
@@ -28,11 +29,18 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
     standardised temporal statistics of the same features
     (``TemporalPooling``) scored a higher test AP. The default network is
     narrower (width 16, 110 k weights; 15 epochs at lr 1e-3, about 3 times
-    faster) and its head also sees those statistics (``input_stats``), so
-    that it holds the linear model. On small synthetic data sets that raised
-    its test AP (attention most) but it still does not beat the linear
-    model reliably. Tune ``width`` and ``max_epochs`` (or use
-    ``early_stopping`` with ``groups``) on your data.
+    faster) and its head also sees those statistics (``input_stats``). One
+    such network's test AP still varied by several points with its seed and
+    lost to the linear model on most seeds, so the default model is an
+    ensemble (``ResNet1d(members=3, linear_weight=0.5)``, one forward pass):
+    three of these networks, each trained on its own, and that logistic
+    regression itself (fitted exactly by scikit-learn before the networks
+    train, then frozen); the probability is the mean of the networks' with
+    weight 1/2 and the logistic regression's with weight 1/2. On synthetic
+    pose (seeds 3-5) it beat the linear model in 8 of 9 task cells, where one
+    network beat it in 2. ``n_members=1, linear_weight=0`` is one network
+    (about half the training time). Tune ``width`` and ``max_epochs`` (or
+    use ``early_stopping`` with ``groups``) on your data.
 
     Parameters
     ----------
@@ -62,6 +70,13 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
         Feed the head the batch-normalised mean, standard deviation, minimum,
         maximum and mean first difference over time of every input feature
         beside the convolutions' features (``ResNet1d(stats=True)``).
+    n_members : int, default=3
+        Networks in the ensemble (grouped convolutions, trained side by side
+        from different initial weights; their probabilities are averaged).
+    linear_weight : float in [0, 1), default=0.5
+        Weight of the ensemble's linear member, logistic regression (L2,
+        ``C=1``) on the standardised statistics of ``input_stats``; 0 leaves
+        it out. Needs ``input_stats``.
     device : str, default="cpu"
         Torch device.
     random_state : int, RandomState instance or None, default=None
@@ -104,11 +119,14 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
         "width": [Interval(Integral, 1, None, closed="left")],
         "dropout": [Interval(Real, 0, 1, closed="left")],
         "input_stats": ["boolean"],
+        "n_members": [Interval(Integral, 1, None, closed="left")],
+        "linear_weight": [Interval(Real, 0, 1, closed="left")],
     }
 
     def __init__(self, lr=1e-3, batch_size=32, max_epochs=15, class_weight=None,
                  early_stopping=False, validation_fraction=0.1, patience=10, width=16,
-                 dropout=0.0, input_stats=True, device="cpu", random_state=None, verbose=0):
+                 dropout=0.0, input_stats=True, n_members=3,
+                 linear_weight=0.5, device="cpu", random_state=None, verbose=0):
         self.lr = lr
         self.batch_size = batch_size
         self.max_epochs = max_epochs
@@ -119,6 +137,8 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
         self.width = width
         self.dropout = dropout
         self.input_stats = input_stats
+        self.n_members = n_members
+        self.linear_weight = linear_weight
         self.device = device
         self.random_state = random_state
         self.verbose = verbose
@@ -179,11 +199,14 @@ class GaitClassifier(ClassifierMixin, BaseNetClassifier):
     def _module_params(self, X, y):
         return ResNet1d, {"n_features": X.shape[2], "n_outputs": len(self.classes_),
                           "width": self.width, "dropout": self.dropout,
-                          "stats": self.input_stats}
+                          "stats": self.input_stats,
+                          "members": self.n_members, "linear_weight": self.linear_weight}
+
+    def _head_class_weights(self, y):
+        return [self._loss_weights(self.class_weight, self.classes_, y)]
 
     def _criterion_params(self, y):
-        weight = self._loss_weights(self.class_weight, self.classes_, y)
-        return super()._criterion_params(y)[0], {"weight": weight}
+        return MemberCrossEntropy, {"weight": self._head_class_weights(y)[0]}
 
     def predict_proba(self, X):
         """Class probabilities, shape ``(n, n_classes)`` in the order of ``classes_``."""

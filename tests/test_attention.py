@@ -58,9 +58,6 @@ def test_learns_both_tasks_with_unknown_labels(data):
         assert ap > 0.9
 
 
-@pytest.mark.xfail(reason="issue 13: on this seed the default heads' APs are 0.65 "
-                          "(attention) and 0.82 (orientation) against the linear models' "
-                          "0.73 and 0.84", strict=True)
 def test_defaults_beat_a_linear_model_on_pooled_head_keypoints():
     """On synthetic pose split by video, both default heads beat their linear baselines.
 

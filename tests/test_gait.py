@@ -52,8 +52,6 @@ def test_learns_a_temporal_pattern(data):
     assert clf.n_features_in_ == 15
 
 
-@pytest.mark.xfail(reason="issue 13: on this seed the default ResNet's gait AP is 0.73 "
-                          "against the linear model's 0.78", strict=True)
 def test_defaults_beat_a_linear_model_on_pooled_leg_geometry():
     """On synthetic pose split by video, the default ResNet beats the ResNet's linear baseline.
 

@@ -1,5 +1,5 @@
 """Torch modules of the estimators (no scikit-learn code here)."""
 
-from .resnet1d import BasicBlock1d, MultiTaskCrossEntropy, ResNet1d
+from .resnet1d import BasicBlock1d, MemberCrossEntropy, MultiTaskCrossEntropy, ResNet1d
 
-__all__ = ["BasicBlock1d", "MultiTaskCrossEntropy", "ResNet1d"]
+__all__ = ["BasicBlock1d", "MemberCrossEntropy", "MultiTaskCrossEntropy", "ResNet1d"]
