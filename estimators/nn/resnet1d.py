@@ -73,7 +73,9 @@ class MemberLinear(nn.Module):
         self.bias = nn.Parameter(torch.stack([lay.bias.detach() for lay in layers]))
 
     def forward(self, x):
-        return torch.einsum("nmi,moi->nmo", x, self.weight) + self.bias
+        # A broadcast product summed over the inputs, not a batched matmul: each window's
+        # result then does not depend on the other windows of the batch (their order).
+        return (x[:, :, None, :] * self.weight).sum(dim=3) + self.bias
 
 
 class ResNet1d(nn.Module):
