@@ -179,3 +179,52 @@ def test_resnet_shapes_and_heads():
     with_stats = ResNet1d(6, 2, width=4, stats=True)
     assert with_stats.heads[0].in_features == 8 * 4 + 5 * 6
     assert torch.isfinite(with_stats(torch.rand(2, 1, 6))).all()  # one frame: std, diff 0
+
+
+def test_resnet_ensemble_outputs_member_logits_in_training_and_the_mixture_in_eval():
+    net = ResNet1d(6, [2, 4], width=4, stats=True, members=3, linear_weight=0.25)
+    x = torch.randn(7, 15, 6)
+    train = net.train()(x)
+    assert [tuple(o.shape) for o in train] == [(7, 2, 4), (7, 4, 4)]  # 3 networks + linear
+    net.eval()
+    with torch.no_grad():
+        out = net(x)
+        z, s = net.embed(x)
+        for i, o in enumerate(out):
+            p = torch.softmax(net._combine(i, z, s), dim=1)
+            expected = 0.75 * p[:, :, :3].mean(dim=2) + 0.25 * p[:, :, 3]
+            torch.testing.assert_close(o.exp(), expected)
+    assert tuple(ResNet1d(6, 2, width=4, members=2).eval()(x).shape) == (7, 2)
+
+
+def test_resnet_ensemble_members_are_independent_networks():
+    """One member's logits have no gradient in another member's weights."""
+    net = ResNet1d(6, 2, width=4, stats=True, members=3).train()
+    net(torch.randn(8, 15, 6))[:, :, 0].sum().backward()
+    stem = net.stem[0].weight.grad
+    assert stem[:4].abs().sum() > 0 and torch.all(stem[4:] == 0)
+    last = net.blocks[-1].conv2.weight.grad  # 3 x 32 output channels
+    assert last[:32].abs().sum() > 0 and torch.all(last[32:] == 0)
+    head = net.heads[0].weight.grad
+    assert head[0].abs().sum() > 0 and torch.all(head[1:] == 0)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"members": 0}, "members must be at least 1"),
+    ({"linear_weight": 1.0, "stats": True}, r"linear_weight must be in \[0, 1\)"),
+    ({"linear_weight": 0.5}, "needs the statistics"),
+])
+def test_resnet_ensemble_bad_parameters(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ResNet1d(6, 2, width=4, **kwargs)
+
+
+def test_default_is_an_ensemble_whose_probability_mixes_networks_and_logistic_regression(data):
+    X, y, _ = data
+    clf = GaitClassifier(**{**FAST, "max_epochs": 2}).fit(X, y)
+    module = clf.net_.module_
+    assert module.members == 3 and module.linear_weight == 0.5
+    single = GaitClassifier(**{**FAST, "max_epochs": 2}, n_members=1, linear_weight=0.0)
+    assert single.fit(X, y).net_.module_.linear is None
+    with pytest.raises(ValueError, match="needs the statistics"):
+        GaitClassifier(**{**FAST, "max_epochs": 1}, input_stats=False).fit(X, y)
