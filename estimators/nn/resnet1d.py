@@ -97,16 +97,17 @@ class ResNet1d(nn.Module):
     by side (grouped convolutions: one forward pass, a packed ensemble), and
     ``linear_weight > 0`` one more member, ``linear``: one linear layer per
     head on the unnormalised statistics alone (``pooled_stats``), which the
-    estimators set to a logistic regression and freeze before training. In training mode every member is trained on its own: each head
-    returns the members' logits ``(batch, k, n_members)``, which
+    estimators set to a logistic regression and freeze before training. In
+    training mode every member is trained on its own: each head returns the
+    members' logits ``(batch, k, n_members)``, which
     :class:`MemberCrossEntropy` and :class:`MultiTaskCrossEntropy` score per
     member. In eval mode each head returns the log of the ensemble's
     probability ``(batch, k)`` (its softmax is that probability): the linear
     member's probability weighted ``linear_weight``, the mean of the
     convolutional members' the rest. On a few hundred noisy tracks one
-    network's test score varies by several points with its seed; the
-    average of five does not, and the linear member is the temporal
-    statistics' logistic regression that the convolutions alone lost to.
+    network's test score varies by several points with its seed, which the
+    average over members reduces, and the linear member is the temporal
+    statistics' logistic regression that one network alone lost to.
 
     Parameters
     ----------
