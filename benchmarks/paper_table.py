@@ -487,6 +487,18 @@ def fmt(cell):
     return "n/a" if cell.ap is None else f"{cell.ap:.3f}"
 
 
+def versus_linear(rows):
+    """One sentence: in how many cells the modular ResNets beat their linear baseline."""
+    linear = "Linear on the ResNets' pooled inputs"
+    ap = {(r["model"], r["data"], r["obs_len"], t): r[COLUMNS[t]] for r in rows for t in TASKS}
+    cells = [(d, o, t, v, ap[linear, d, o, t]) for (m, d, o, t), v in ap.items()
+             if m == "Modular" and t in ("gait", "attention", "orientation")
+             and ap.get((linear, d, o, t)) is not None]
+    lost = [f"{d} obs {o} {t}: {m:.3f} vs {lin:.3f}" for d, o, t, m, lin in cells if m <= lin]
+    return (f"The ResNets beat the linear row in {len(cells) - len(lost)} of {len(cells)} "
+            f"cells" + (f" (not in {'; '.join(lost)})." if lost else "."))
+
+
 def report(rows, speed_row, settings, wall, write=True, curves=None):
     headers = ["model", "data", "obs", "GAIT", "ATTN", "DIST", "ORNT", "XNG"]
     table = []
@@ -510,7 +522,9 @@ def report(rows, speed_row, settings, wall, write=True, curves=None):
         f"test; XNG is the crossing state at t + 30. ORNT is one-vs-rest AP averaged over "
         f"the four classes. ResNet-10s: the estimators' defaults (width {rn['width']}, Adam "
         f"lr {rn['lr']}, {rn['max_epochs']} epochs, no early stopping) instead of the paper's "
-        f"width 64, 100-150 epochs at lr 1e-4. VRUNet: filters and hidden units "
+        f"width 64, 100-150 epochs at lr 1e-4; by default each model is an ensemble of "
+        f"{rn['n_members']} such networks and the logistic regression on their pooled inputs "
+        f"(probability weight {rn['linear_weight']}). {versus_linear(rows)} VRUNet: filters and hidden units "
         f"{2 * s.width}, Adam lr {s.lr}, at most {s.vrunet_max_epochs} epochs with early "
         f"stopping (patience {s.vrunet_patience}, best weights) on JAAD's val split, on "
         f"synthetic data on `make_pedestrians({s.synthetic_val_tracks}, random_state=1)` (videos "
