@@ -76,13 +76,14 @@ class Settings:
     lr: float = 1e-3
     vrunet_max_epochs: int = 25
     vrunet_patience: int = 5
+    vrunet_traj_weights: tuple = (1.0, 0.1)  # chosen on val
     speed_epochs: int = 1
     speed_repeats: int = 6
 
 
 QUICK = Settings(train_stride=40, test_stride=40, synthetic_tracks=30, synthetic_val_tracks=9,
                  resnet={"max_epochs": 2, "width": 8}, width=8, vrunet_max_epochs=2,
-                 vrunet_patience=1,
+                 vrunet_patience=1, vrunet_traj_weights=(1.0, 0.1),
                  speed_epochs=1, speed_repeats=2)
 
 
@@ -323,23 +324,38 @@ def linear_baseline(split):
 
 
 def vrunet(split):
-    """VRUNet, one multi-task network (with its trajectory head) on the modalities present."""
+    """VRUNet, one multi-task network (with its trajectory head) on the modalities present.
+
+    The trajectory loss's weight is chosen on the validation windows (mean AP over the
+    tasks), since the trajectory's mean squared error can outweigh every cross-entropy.
+    """
     mods = tuple(m for m in ("pose", "box", "scene", "context") if m in split.train.X)
     check_inputs([m for m in mods if m != "context"] + list(split.train.context_names),
                  subset="beh", regime="annotated")
     s = split.settings
     train = known_labels(split.train, TASKS, how="any")
     tasks = tuple(t for t in TASKS if (train.y[t] >= 0).any())
-    # Distraction is the rarest positive class (24% of synthetic windows): balanced weights.
-    net = VRUNetEstimator(modalities=mods, tasks=tasks, max_epochs=s.vrunet_max_epochs,
-                          lr=s.lr, early_stopping=True, patience=s.vrunet_patience,
-                          lr_schedule=None, filters=2 * s.width, hidden=2 * s.width,
-                          batch_size=64, class_weight={"distraction": "balanced"},
-                          random_state=0)
     val = known_labels(split.val, tasks, how="any")
-    net.fit(train.X, train.y, X_val=val.X, y_val=val.y)
+    fitted = {}
+    for weight in s.vrunet_traj_weights:
+        # Distraction is the rarest positive class (24% of synthetic windows): balanced.
+        net = VRUNetEstimator(modalities=mods, tasks=tasks, max_epochs=s.vrunet_max_epochs,
+                              lr=s.lr, early_stopping=True, patience=s.vrunet_patience,
+                              lr_schedule=None, filters=2 * s.width, hidden=2 * s.width,
+                              batch_size=64, class_weight={"distraction": "balanced"},
+                              traj_weight=weight, random_state=0)
+        net.fit(train.X, train.y, X_val=val.X, y_val=val.y)
+        val_ap = np.mean([task_average_precision(t, val.y[t], p)
+                          for t, p in zip(net.tasks_, net.predict_proba(val.X))])
+        fitted[weight] = (val_ap, net)
+        print(f"  VRUNet {split.data} obs {split.obs_len}: traj_weight {weight} "
+              f"val mean AP {val_ap:.3f}", flush=True)
+    weight = max(fitted, key=lambda w: fitted[w][0])
+    net = fitted[weight][1]
     proba = dict(zip(net.tasks_, net.predict_proba(split.test.X)))
-    what = f"{' + '.join(mods)} (context: scene, ego action, lane count), multi-task net"
+    what = (f"{' + '.join(mods)} (context: scene, ego action, lane count), multi-task net, "
+            f"traj_weight {weight} (val mean AP "
+            + ", ".join(f"{w}: {fitted[w][0]:.3f}" for w in fitted) + ")")
     return {"VRUNet": {t: test_cell(split, t, proba[t], what) if t in proba
                        else Cell(None, "n/a (no labels)") for t in TASKS}}
 
@@ -528,7 +544,9 @@ def report(rows, speed_row, settings, wall, write=True, curves=None):
         f"{2 * s.width}, Adam lr {s.lr}, at most {s.vrunet_max_epochs} epochs with early "
         f"stopping (patience {s.vrunet_patience}, best weights) on JAAD's val split, on "
         f"synthetic data on `make_pedestrians({s.synthetic_val_tracks}, random_state=1)` (videos "
-        f"of their own), class-balanced distraction loss. XNG SVM's C by GroupKFold(3) over "
+        f"of their own), class-balanced distraction loss, the trajectory loss's weight chosen "
+        f"among {', '.join(map(str, s.vrunet_traj_weights))} on those windows (mean AP over "
+        f"the tasks); keypoints relative to the body, standardised. XNG SVM's C by GroupKFold(3) over "
         f"train videos; the SVM learns "
         f"from out-of-fold action states (`ActionStates.fit_transform`, 3 folds by video) and "
         f"its probability sigmoid from folds by video. The paper's rows used a "

@@ -1,9 +1,12 @@
-"""Input data of VRUNetEstimator: box features, its batch dataset, the distinct scene windows."""
+"""Input data of VRUNetEstimator: box and pose features, its batch dataset, the distinct scenes."""
 
 import hashlib
+import warnings
 
 import numpy as np
 import torch
+
+from vrufeat.augment import FLIP_KEYPOINTS
 
 from ._base import BatchDataset, _as_tensors
 
@@ -80,6 +83,78 @@ def mirror_standardisation(feats):
     for a, b in _MIRROR_PAIRS:
         scale[[a, b]] = np.sqrt((rms[a] ** 2 + rms[b] ** 2) / 2)
     return mean, scale + 1e-6
+
+
+def pose_features(pose):
+    """Keypoints ``(n, T, 17, 3)`` in pixels relative to the pedestrian's body.
+
+    Each frame's visible keypoints relative to their mean, divided by the
+    window's body height (the median over frames of the visible keypoints'
+    vertical extent): a pose looks the same wherever the pedestrian is in the
+    image and however far away. Image coordinates would leave the limbs'
+    movements a few thousandths of the input's range, too little for the
+    pose encoder to learn distraction at all. Missing keypoints (visibility
+    0) are zeros; the visibility is kept as the third value. Mirroring a
+    window negates x and swaps left and right keypoints, as
+    :func:`estimators.nn.mirror.mirror_pose` does.
+
+    Parameters
+    ----------
+    pose : ndarray of shape (n, T, 17, 3)
+        Keypoints x, y in pixels and visibility (COCO order).
+
+    Returns
+    -------
+    ndarray of shape (n, T, 17, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from estimators._vrunet_data import pose_features
+    >>> pose = np.zeros((1, 1, 17, 3))
+    >>> pose[0, 0, :2] = [[500., 300., 1.], [520., 500., 1.]]  # two visible keypoints
+    >>> pose_features(pose)[0, 0, :3].tolist()
+    [[-0.05, -0.5, 1.0], [0.05, 0.5, 1.0], [0.0, 0.0, 0.0]]
+    """
+    seen = pose[..., 2:] > 0
+    count = seen.sum(axis=2, keepdims=True)
+    centre = (pose[..., :2] * seen).sum(axis=2, keepdims=True) / np.maximum(count, 1)
+    y = np.where(seen[..., 0], pose[..., 1], np.nan)
+    with warnings.catch_warnings():  # frames or windows without two visible keypoints
+        warnings.simplefilter("ignore", RuntimeWarning)
+        extent = np.nanmax(y, axis=2) - np.nanmin(y, axis=2)
+        height = np.nanmedian(np.where(extent > 0, extent, np.nan), axis=1)
+    height = np.where(np.isfinite(height), height, 1.0)[:, None, None, None]
+    xy = np.where(seen, (pose[..., :2] - centre) / height, 0.0)
+    return np.concatenate([xy, seen.astype(xy.dtype)], axis=3)
+
+
+def pose_standardisation(feats):
+    """Mean and scale per keypoint and coordinate of :func:`pose_features` (visible only).
+
+    Mirror partners (left and right keypoints) share their scale, their y
+    mean and opposite x means, so standardised features of a mirrored window
+    are the mirrored standardised ones.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from estimators._vrunet_data import pose_standardisation
+    >>> feats = np.random.default_rng(0).normal(0, 1, (20, 5, 17, 3))
+    >>> feats[..., 2] = 1.0
+    >>> mean, scale = pose_standardisation(feats)
+    >>> mean.shape, bool(mean[5, 0] == -mean[6, 0]), bool(scale[5, 1] == scale[6, 1])
+    ((17, 2), True, True)
+    """
+    seen = feats[..., 2:] > 0
+    xy = np.where(seen, feats[..., :2], np.nan).reshape(-1, 17, 2)
+    with warnings.catch_warnings():  # keypoints never seen in training: mean 0, scale 1
+        warnings.simplefilter("ignore", RuntimeWarning)
+        mean, var = np.nanmean(xy, axis=0), np.nanvar(xy, axis=0)
+    mean, var = np.nan_to_num(mean), np.nan_to_num(var, nan=1.0)
+    mean[:, 0] = (mean[:, 0] - mean[FLIP_KEYPOINTS, 0]) / 2
+    mean[:, 1] = (mean[:, 1] + mean[FLIP_KEYPOINTS, 1]) / 2
+    return mean, np.sqrt((var + var[FLIP_KEYPOINTS]) / 2) + 1e-3
 
 
 class VRUNetDataset(BatchDataset):

@@ -12,7 +12,8 @@ from .vrunet import VRUNetEstimator
 
 #: Learned attributes that input preparation and post-processing read (stored in the file).
 _STATE = ("box_mean_", "box_std_", "classes_", "context_categories_", "horizon_",
-          "input_shapes_", "modalities_", "obs_len_", "tasks_", "traj_scale_")
+          "input_shapes_", "modalities_", "obs_len_", "pose_mean_", "pose_std_", "tasks_",
+          "traj_scale_")
 _INPUTS = ("box", "pose", "scene", "context")
 _METADATA_KEY = "vrufeat.VRUNetEstimator"
 

@@ -1,11 +1,14 @@
 """VRUNetEstimator: the paper's multi-task network (actions, crossing intent, trajectory)."""
 
 import os
+import warnings
+from functools import lru_cache
 from numbers import Integral, Real
 from pathlib import Path
 
 import numpy as np
 import torch
+from torch import nn
 from skorch.callbacks import LRScheduler, ProgressBar
 from sklearn.base import BaseEstimator, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
@@ -21,12 +24,36 @@ from ._checkpoint import checkpoint_callbacks, fit_key, train_resuming
 from ._ego import ego_speed
 from ._validation import check_boxes, check_future, get_entry
 from ._vrunet_data import (VRUNetDataset, _distinct_windows, box_features,
-                           mirror_standardisation)
+                           mirror_standardisation, pose_features, pose_standardisation)
 from .trajectory import one_hot, poly3_smooth
 from .nn.vrunet import MODALITIES, VRUNetLoss, VRUNetModule
 
 #: Parameters that do not change what a fit learns (left out of the checkpoint key).
 _NOT_IN_KEY = ("verbose", "checkpoint_dir", "device", "inference_dtype")
+
+
+@lru_cache
+def bfloat16_runs_on(device_type):
+    """Whether an LSTM and a convolution run under a bfloat16 autocast on ``device_type``.
+
+    Tried once per device type: torch reports no such capability itself
+    (oneDNN on a CPU without AVX-512 BF16 or AMX fails only when the LSTM
+    runs).
+
+    Examples
+    --------
+    >>> from estimators.vrunet import bfloat16_runs_on
+    >>> bfloat16_runs_on("cpu") in (True, False)
+    True
+    """
+    lstm, conv = nn.LSTM(2, 2, batch_first=True), nn.Conv2d(1, 1, 1)
+    try:
+        with torch.no_grad(), torch.autocast(device_type, dtype=torch.bfloat16):
+            lstm.to(device_type)(torch.zeros(1, 2, 2, device=device_type))
+            conv.to(device_type)(torch.zeros(1, 1, 2, 2, device=device_type))
+    except RuntimeError:
+        return False
+    return True
 
 
 class VRUNetEstimator(BaseNetEstimator):
@@ -46,8 +73,11 @@ class VRUNetEstimator(BaseNetEstimator):
     last observed one and its frame-to-frame difference, in units of the last
     box's height, and its place and size in the image), standardised with
     statistics of the training windows in a way that commutes with mirroring;
-    keypoints are divided by ``image_size`` (missing ones, visibility
-    0, become zeros); scene masks ``(n, T, H, W)`` become their mean one-hot
+    keypoints are taken relative to the body
+    (:func:`estimators._vrunet_data.pose_features`: each frame's keypoints
+    relative to their mean, in units of the window's body height) and
+    standardised per keypoint in the same mirror-commuting way (missing ones,
+    visibility 0, become zeros); scene masks ``(n, T, H, W)`` become their mean one-hot
     mask at ``scene_size`` with ``vrufeat.scene.SceneMaskEncoder``, computed
     once per distinct window (the pedestrians of one frame share it) and
     encoded once per distinct mask in every batch; every context column is
@@ -130,7 +160,7 @@ class VRUNetEstimator(BaseNetEstimator):
     dropout : float, default=0.0
         Dropout in the fully connected layers.
     image_size : tuple of int, default=(1920, 1080)
-        Width and height of the frames, to normalise boxes and keypoints.
+        Width and height of the frames, to normalise the boxes' place and size.
     flip : bool, default=True
         Horizontal-flip augmentation of the training batches.
     flip_average : bool, default=True
@@ -156,8 +186,10 @@ class VRUNetEstimator(BaseNetEstimator):
     inference_dtype : {"float32", "bfloat16"}, default="float32"
         Precision of prediction: "bfloat16" runs the forward pass under
         ``torch.autocast`` in bfloat16 (about twice as fast on CPUs with AMX
-        or AVX-512 BF16; trajectories differ by about a pixel). Training is
-        always float32.
+        or AVX-512 BF16; trajectories differ by about a pixel). Where the
+        device cannot run the network in bfloat16 (oneDNN has no bfloat16
+        LSTM on CPUs without those instructions), prediction warns and runs in
+        float32. Training is always float32.
     device : str, default="cpu"
         Torch device ("cpu", "cuda").
     random_state : int, RandomState instance or None, default=None
@@ -178,6 +210,10 @@ class VRUNetEstimator(BaseNetEstimator):
         Observed frames per window.
     input_shapes_ : dict of str to tuple
         Per-window shape of each input used, checked at predict.
+    box_mean_, box_std_ : ndarray of shape (12,)
+        Standardisation of the box features.
+    pose_mean_, pose_std_ : ndarray of shape (17, 2)
+        Standardisation of the body-relative keypoints (with pose).
     speed_mean_, speed_std_ : float
         Standardisation of the ego speed (with ``ego_speed``).
     net_ : skorch.NeuralNet
@@ -364,9 +400,12 @@ class VRUNetEstimator(BaseNetEstimator):
             if not np.isfinite(pose).all():
                 raise ValueError("X['pose'] contains NaN or inf; mark missing keypoints "
                                  "with visibility 0 instead")
-            seen = pose[..., 2:] > 0
-            xy = pose[..., :2] / np.asarray(self.image_size, dtype=np.float32)
-            inputs["pose"] = np.concatenate([xy * seen, pose[..., 2:] * seen], axis=3)
+            feats = pose_features(pose)
+            if reset:
+                self.pose_mean_, self.pose_std_ = pose_standardisation(feats)
+            seen = feats[..., 2:] > 0
+            xy = np.where(seen, (feats[..., :2] - self.pose_mean_) / self.pose_std_, 0.0)
+            inputs["pose"] = np.concatenate([xy, feats[..., 2:]], axis=3).astype(np.float32)
             n_frames.add(pose.shape[1])
         if "scene" in self.modalities_:
             masks = self._entry(X, "scene", reset, 4)
@@ -588,8 +627,13 @@ class VRUNetEstimator(BaseNetEstimator):
         inputs, last_box = self._prepare(
             X, reset=False, need_box="box" in self.modalities_ or self.horizon_ > 0)
         # The net's device, not self.device: unpickled without a GPU it is the CPU.
-        with torch.autocast(torch.device(self.net_.device).type, dtype=torch.bfloat16,
-                            enabled=self.inference_dtype == "bfloat16"):
+        device = torch.device(self.net_.device).type
+        bf16 = self.inference_dtype == "bfloat16"
+        if bf16 and not bfloat16_runs_on(device):
+            warnings.warn(f"inference_dtype='bfloat16': this {device} cannot run an LSTM "
+                          f"in bfloat16; predicting in float32", UserWarning, stacklevel=2)
+            bf16 = False
+        with torch.autocast(device, dtype=torch.bfloat16, enabled=bf16):
             *logits, offsets = self._forward(inputs)
         proba = [torch.softmax(torch.from_numpy(z), dim=1).numpy() for z in logits]
         labels = (np.stack([p.argmax(axis=1) for p in proba], axis=1) if proba

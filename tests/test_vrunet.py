@@ -1,6 +1,7 @@
 """Tests of VRUNetEstimator and its torch module and loss."""
 
 import pickle
+import warnings
 
 import numpy as np
 import pytest
@@ -12,9 +13,11 @@ from sklearn.model_selection import GridSearchCV, GroupKFold
 
 from estimators import VRUNetEstimator
 from estimators.trajectory import poly3_smooth
-from estimators.nn.mirror import mirror_trajectory
+from estimators.vrunet import bfloat16_runs_on
+from estimators.nn.mirror import mirror_pose, mirror_trajectory
 from estimators.nn.vrunet import VRUNetLoss, VRUNetModule
-from estimators._vrunet_data import VRUNetDataset, _distinct_windows
+from estimators._vrunet_data import (VRUNetDataset, _distinct_windows, pose_features,
+                                     pose_standardisation)
 from vrufeat.augment import flip_horizontal
 from vrufeat.boxes import mirror_boxes
 from vrufeat.datasets import make_pedestrians
@@ -388,6 +391,40 @@ def test_scene_shared_by_a_frame_is_encoded_once():
         assert torch.allclose(a, b, atol=1e-6)
 
 
+def test_pose_features_are_body_relative_and_mirror_with_mirror_pose(windows):
+    pose = np.asarray(windows.X["pose"], dtype=np.float64)
+    before = pose.copy()
+    feats = pose_features(pose)
+    assert np.array_equal(pose, before)
+    seen = pose[..., 2] > 0
+    assert (~seen).any() and np.all(feats[~seen] == 0) and np.all(feats[..., 2] == seen)
+    # The same pose nearer (twice the size) elsewhere in the image.
+    moved = pose.copy()
+    moved[..., :2] = moved[..., :2] * 2 + [300.0, -40.0]
+    np.testing.assert_allclose(pose_features(moved), feats, atol=1e-12)
+    # Standardised features of the mirrored windows are the mirrored standardised ones.
+    mean, scale = pose_standardisation(feats)
+
+    def standardised(f):
+        return np.concatenate([np.where(f[..., 2:] > 0, (f[..., :2] - mean) / scale, 0.0),
+                               f[..., 2:]], axis=3)
+
+    mirrored = pose_features(np.asarray(flip_horizontal(windows).X["pose"], dtype=np.float64))
+    expected = mirror_pose(torch.from_numpy(standardised(feats))).numpy()
+    np.testing.assert_allclose(standardised(mirrored), expected, atol=1e-3)  # float32 input
+
+
+def test_pose_features_of_windows_with_too_few_keypoints_are_zeros():
+    pose = np.zeros((2, 3, 17, 3))
+    pose[1, :, 4] = [100.0, 200.0, 1.0]  # one visible keypoint per frame
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        feats = pose_features(pose)
+        mean, scale = pose_standardisation(feats)
+    assert np.all(feats[..., :2] == 0) and np.all(feats[1, :, 4, 2] == 1)
+    assert np.all(np.isfinite(mean)) and np.all(scale > 0)
+
+
 def test_distinct_windows_is_exact():
     rng = np.random.default_rng(0)
     base = rng.integers(0, 5, (3, 4, 6, 8), dtype=np.uint8)
@@ -414,6 +451,11 @@ def test_scene_modality_end_to_end(scene_windows):
 
 def test_bfloat16_inference_is_close_to_float32(fitted, windows):
     fast = pickle.loads(pickle.dumps(fitted)).set_params(inference_dtype="bfloat16")
+    if not bfloat16_runs_on("cpu"):
+        with pytest.warns(UserWarning, match="cannot run an LSTM in bfloat16"):
+            b = fast.predict_all(windows.X)
+        assert np.array_equal(b["trajectory"], fitted.predict_all(windows.X)["trajectory"])
+        pytest.skip("this CPU runs no bfloat16 LSTM: checked the float32 fallback only")
     a, b = fitted.predict_all(windows.X), fast.predict_all(windows.X)
     assert b["trajectory"].dtype == np.float64
     assert not np.array_equal(a["trajectory"], b["trajectory"])

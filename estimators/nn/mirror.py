@@ -48,23 +48,23 @@ def mirror_box_features(t):
 
 
 def mirror_pose(pose):
-    """Mirror keypoints ``(B, T, 17, 3)`` of x, y in [0, 1] (0 where missing) and visibility.
+    """Mirror VRUNet's keypoint input ``(B, T, 17, 3)``: body-relative x, y and visibility.
 
-    Left and right keypoints swap (COCO order) and visible x become ``1 - x``;
-    missing keypoints stay zeros.
+    Left and right keypoints swap (COCO order) and x changes sign (see
+    ``estimators._vrunet_data.pose_features``; its standardisation keeps
+    this true); missing keypoints stay zeros.
 
     Examples
     --------
     >>> import torch
     >>> from estimators.nn.mirror import mirror_pose
     >>> pose = torch.zeros(1, 1, 17, 3)
-    >>> pose[0, 0, 9] = torch.tensor([0.2, 0.5, 1.0])  # the left wrist
+    >>> pose[0, 0, 9] = torch.tensor([-0.2, 0.5, 1.0])  # the left wrist
     >>> mirror_pose(pose)[0, 0, 10].tolist()  # becomes the right wrist
-    [0.800000011920929, 0.5, 1.0]
+    [0.20000000298023224, 0.5, 1.0]
     """
     swapped = pose[:, :, torch.as_tensor(FLIP_KEYPOINTS, device=pose.device)]
-    x = torch.where(swapped[..., 2] > 0, 1 - swapped[..., 0], swapped[..., 0])
-    return torch.cat([x.unsqueeze(-1), swapped[..., 1:]], dim=-1)
+    return swapped * swapped.new_tensor([-1.0, 1.0, 1.0])
 
 
 def mirror_trajectory(t):

@@ -298,7 +298,8 @@ class VRUNetModule(nn.Module):
         box : tensor (B, T, box_features)
             Box features (``estimators._vrunet_data.box_features``, standardised).
         pose : tensor (B, T, 17, 3)
-            Keypoints x, y in [0, 1] and visibility, zeros where missing.
+            Body-relative keypoints x, y (``estimators._vrunet_data.pose_features``,
+            standardised) and visibility, zeros where missing.
         scene : tensor (B, scene_channels, H, W)
             Mean scene masks.
         context : tensor (B, T, context_features)
