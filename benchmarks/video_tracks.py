@@ -214,7 +214,7 @@ def main():
           f"{info['image_size'][1]}, {info['fps']:g} fps, fixed camera, people walking), "
           f"every {args.step} frame(s) read; HOG detector (native scale), ByteTracker, "
           "mediapipe pose on square crops. Per-stage time per frame read, against decoding "
-          "alone in the same run (2-core Xeon shared with other jobs):\n\n"
+          "alone in the same run (on the machine named above, shared with other jobs):\n\n"
           + markdown_table(timing, ["stage", "ms_per_frame", "ratio_to_decode"],
                            {"ms_per_frame": "{:.1f}", "ratio_to_decode": "{:.1f}"})
           + "\n\nTracks:\n\n" + fmt_summary()
