@@ -21,7 +21,7 @@ from estimators._vrunet_data import (VRUNetDataset, _distinct_windows, pose_feat
 from vrufeat.augment import flip_horizontal
 from vrufeat.boxes import mirror_boxes
 from vrufeat.datasets import make_pedestrians
-from vrufeat.metrics import TASKS, make_task_scorer, trajectory_errors
+from vrufeat.metrics import TASKS, make_task_scorer, task_average_precision, trajectory_errors
 from vrufeat.windows import SlidingWindow
 
 TINY = dict(filters=4, hidden=8, head_hidden=8, context_hidden=4, lstm_layers=1,
@@ -462,3 +462,17 @@ def test_bfloat16_inference_is_close_to_float32(fitted, windows):
     assert np.abs(a["trajectory"] - b["trajectory"]).max() < 10
     for p, q in zip(a["proba"], b["proba"]):
         assert np.abs(p - q).max() < 0.05
+
+
+def test_pose_branch_learns_distraction_from_the_arms():
+    # Keypoints in image coordinates left the arms' movements a few thousandths of the
+    # input's range: this network then scored the share of positives (AP 0.18 here).
+    windows = SlidingWindow(15, 0, stride=5)
+    train = windows.transform(make_pedestrians(60, random_state=21))
+    test = windows.transform(make_pedestrians(30, random_state=22))
+    net = VRUNetEstimator(modalities=("pose",), tasks=("distraction",), traj_weight=0.0,
+                          filters=32, hidden=32, lr=1e-3, max_epochs=8, batch_size=64,
+                          random_state=0).fit(train.X, train.y)
+    y = test.y["distraction"]
+    ap = task_average_precision("distraction", y, net.predict_proba(test.X)[0])
+    assert np.mean(y[y >= 0] == 1) < 0.25 and ap > 0.5
