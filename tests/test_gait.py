@@ -193,8 +193,22 @@ def test_resnet_ensemble_outputs_member_logits_in_training_and_the_mixture_in_ev
         for i, o in enumerate(out):
             p = torch.softmax(net._combine(i, z, s), dim=1)
             expected = 0.75 * p[:, :, :3].mean(dim=2) + 0.25 * p[:, :, 3]
-            torch.testing.assert_close(o.exp(), expected)
+            assert o.dtype == torch.float64
+            torch.testing.assert_close(o.exp(), expected.double())
     assert tuple(ResNet1d(6, 2, width=4, members=2).eval()(x).shape) == (7, 2)
+
+
+@pytest.mark.parametrize("members, linear_weight", [(1, 0.0), (3, 0.5)])
+def test_resnet_outputs_of_a_window_do_not_depend_on_its_place_in_the_batch(members,
+                                                                             linear_weight):
+    torch.manual_seed(0)
+    net = ResNet1d(6, [2, 3], width=8, stats=True, members=members,
+                   linear_weight=linear_weight).eval()
+    x, order = torch.randn(37, 15, 6), torch.randperm(37)
+    with torch.no_grad():
+        for a, b in zip(net(x), net(x[order])):
+            # Far below float32's resolution (6e-8): no float32 result depends on the order.
+            torch.testing.assert_close(a[order], b, rtol=1e-12, atol=0)
 
 
 def test_resnet_ensemble_members_are_independent_networks():

@@ -46,6 +46,27 @@ class BasicBlock1d(nn.Module):
         return self.relu(out + self.shortcut(x))
 
 
+class RowwiseLinear(nn.Linear):
+    """``nn.Linear`` computed one row at a time: a row's output ignores its batch.
+
+    A broadcast product summed over the inputs instead of a matrix product:
+    BLAS kernels block the batch, so a row's rounding can depend on its place
+    in the batch (on AVX2 CPUs, by about 1e-7), and predictions would then
+    depend on the order of the windows.
+
+    Examples
+    --------
+    >>> import torch
+    >>> from estimators.nn.resnet1d import RowwiseLinear
+    >>> layer, x = RowwiseLinear(30, 2), torch.randn(20, 30)
+    >>> bool(torch.equal(layer(x)[[5]], layer(x[[5]])))
+    True
+    """
+
+    def forward(self, x):
+        return (x[..., None, :] * self.weight).sum(dim=-1) + self.bias
+
+
 class MemberLinear(nn.Module):
     """One ``nn.Linear(in_features, out_features)`` per ensemble member, applied in one call.
 
@@ -73,8 +94,7 @@ class MemberLinear(nn.Module):
         self.bias = nn.Parameter(torch.stack([lay.bias.detach() for lay in layers]))
 
     def forward(self, x):
-        # A broadcast product summed over the inputs, not a batched matmul: each window's
-        # result then does not depend on the other windows of the batch (their order).
+        # As RowwiseLinear: each window's result does not depend on the batch.
         return (x[:, :, None, :] * self.weight).sum(dim=3) + self.bias
 
 
@@ -102,7 +122,7 @@ class ResNet1d(nn.Module):
     members' logits ``(batch, k, n_members)``, which
     :class:`MemberCrossEntropy` and :class:`MultiTaskCrossEntropy` score per
     member. In eval mode each head returns the log of the ensemble's
-    probability ``(batch, k)`` (its softmax is that probability): the linear
+    probability ``(batch, k)`` in float64 (its softmax is that probability): the linear
     member's probability weighted ``linear_weight``, the mean of the
     convolutional members' the rest. On a few hundred noisy tracks one
     network's test score varies by several points with its seed, which the
@@ -139,7 +159,7 @@ class ResNet1d(nn.Module):
     >>> tuple(ensemble.train()(torch.zeros(3, 15, 6)).shape)  # per member, for the loss
     (3, 2, 4)
     >>> proba = ensemble.eval()(torch.zeros(3, 15, 6)).exp()  # the ensemble's probabilities
-    >>> torch.allclose(proba.sum(dim=1), torch.ones(3))
+    >>> torch.allclose(proba.sum(dim=1), torch.ones(3, dtype=torch.float64))
     True
     """
 
@@ -169,11 +189,11 @@ class ResNet1d(nn.Module):
         n_stats = len(STATS) * n_features if stats else 0
         self.stats = nn.BatchNorm1d(n_stats) if stats else None
         if members == 1:
-            self.heads = nn.ModuleList(nn.Linear(8 * width + n_stats, k) for k in sizes)
+            self.heads = nn.ModuleList(RowwiseLinear(8 * width + n_stats, k) for k in sizes)
         else:
             self.heads = nn.ModuleList(MemberLinear(members, 8 * width + n_stats, k)
                                        for k in sizes)
-        self.linear = (nn.ModuleList(nn.Linear(n_stats, k) for k in sizes)
+        self.linear = (nn.ModuleList(RowwiseLinear(n_stats, k) for k in sizes)
                        if linear_weight else None)
 
     @property
@@ -217,8 +237,14 @@ class ResNet1d(nn.Module):
         return logits
 
     def _ensemble_log_proba(self, logits):
-        """Log of the weighted mean of the members' probabilities, ``(batch, k)``."""
-        logp = torch.log_softmax(logits, dim=1)
+        """Log of the weighted mean of the members' probabilities, ``(batch, k)``, float64.
+
+        In float64: torch computes ``exp`` and ``log`` of the elements that
+        fill a SIMD vector and of the rest with different code, which differs
+        in float32's last bit, so a window's float32 result would depend on
+        its place in the batch.
+        """
+        logp = torch.log_softmax(logits.double(), dim=1)
         n_conv = self.members
         conv = torch.logsumexp(logp[:, :, :n_conv], dim=2) - math.log(n_conv)
         if self.linear is None:
