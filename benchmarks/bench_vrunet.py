@@ -26,6 +26,7 @@ if __package__ in (None, ""):
 
 from benchmarks._report import markdown_table, write_results, write_section  # noqa: E402
 from estimators import VRUNetEstimator  # noqa: E402
+from estimators.vrunet import bfloat16_runs_on  # noqa: E402
 from vrufeat.datasets import make_pedestrians  # noqa: E402
 from vrufeat.windows import SlidingWindow  # noqa: E402
 
@@ -86,8 +87,7 @@ def latency_rows(repeats, threads):
     inputs, _ = net._prepare(frame, reset=False, need_box=True)
     tensors = {k: torch.as_tensor(v) for k, v in inputs.items() if k != "scene_table"}
     tensors["scene"] = torch.as_tensor(inputs["scene_table"])[tensors["scene_id"]]
-    estimators = {dtype: clone_with(net, inference_dtype=dtype)
-                  for dtype in ("float32", "bfloat16")}
+    estimators = {dtype: clone_with(net, inference_dtype=dtype) for dtype in dtypes()}
 
     def bare(dtype):
         def run():
@@ -101,8 +101,9 @@ def latency_rows(repeats, threads):
         torch.set_num_threads(n_threads)
         fns = [lambda e=e: e.predict_all(frame) for e in estimators.values()]
         fns += [bare(dtype) for dtype in estimators]
-        est32, est16, raw32, raw16 = timed(fns, repeats)
-        for dtype, est, raw in (("float32", est32, raw32), ("bfloat16", est16, raw16)):
+        times = timed(fns, repeats)
+        for dtype, est, raw in zip(estimators, times[:len(estimators)],
+                                   times[len(estimators):]):
             rows.append({"what": f"predict_all, {N_PEDESTRIANS} pedestrians, {dtype}",
                          "threads": n_threads, **est,
                          "vs_budget": est["median_ms"] / FRAME_BUDGET_MS,
@@ -112,6 +113,14 @@ def latency_rows(repeats, threads):
                          "vs_bare_module": 1.0})
     torch.set_num_threads(threads[-1])
     return rows
+
+
+NO_BF16 = " (no bfloat16 rows: this CPU runs no bfloat16 LSTM)"
+
+
+def dtypes():
+    """The inference precisions to time: bfloat16 only where this CPU runs it."""
+    return ("float32", "bfloat16") if bfloat16_runs_on("cpu") else ("float32",)
 
 
 def clone_with(net, **params):
@@ -175,8 +184,8 @@ def main():
           f"paper's widths, all four modalities, masks {MASK_SIZE[0]}x{MASK_SIZE[1]} shared by "
           "the frame's pedestrians (`np.broadcast_to`), mean mask at the default scene size "
           f"90x160; `vs_budget` is the median over the 30 fps budget of "
-          f"{FRAME_BUDGET_MS:.1f} ms; the four variants are timed in turn so that they share "
-          f"the machine's load. Load average "
+          f"{FRAME_BUDGET_MS:.1f} ms; the variants are timed in turn so that they share "
+          f"the machine's load{NO_BF16 if len(dtypes()) == 1 else ''}. Load average "
           f"{load_before:.1f} before, {load_after:.1f} after (the machine is shared).\n\n"
           f"{table}\n\nTraining throughput ({threads} torch threads):\n\n{train}\n")
     write_section("bench_vrunet", md, wall)
