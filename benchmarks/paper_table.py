@@ -83,7 +83,7 @@ class Settings:
 
 QUICK = Settings(train_stride=40, test_stride=40, synthetic_tracks=30, synthetic_val_tracks=9,
                  resnet={"max_epochs": 2, "width": 8}, width=8, vrunet_max_epochs=2,
-                 vrunet_patience=1, vrunet_traj_weights=(1.0, 0.1),
+                 vrunet_patience=1,
                  speed_epochs=1, speed_repeats=2)
 
 

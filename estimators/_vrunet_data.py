@@ -157,6 +157,24 @@ def pose_standardisation(feats):
     return mean, np.sqrt((var + var[FLIP_KEYPOINTS]) / 2) + 1e-3
 
 
+def standardise_pose(feats, mean, scale):
+    """:func:`pose_features` standardised by :func:`pose_standardisation`'s ``mean, scale``.
+
+    Missing keypoints stay zeros; the visibility is kept.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from estimators._vrunet_data import standardise_pose
+    >>> feats = np.zeros((1, 1, 17, 3))
+    >>> feats[0, 0, 0] = [0.5, -0.5, 1.0]
+    >>> standardise_pose(feats, np.full((17, 2), 0.25), np.full((17, 2), 0.5))[0, 0, :2].tolist()
+    [[0.5, -1.5, 1.0], [0.0, 0.0, 0.0]]
+    """
+    xy = np.where(feats[..., 2:] > 0, (feats[..., :2] - mean) / scale, 0.0)
+    return np.concatenate([xy, feats[..., 2:]], axis=3)
+
+
 class VRUNetDataset(BatchDataset):
     """:class:`BatchDataset` for VRUNet: ``y`` is a mapping, scenes come from a table.
 

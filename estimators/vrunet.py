@@ -24,7 +24,8 @@ from ._checkpoint import checkpoint_callbacks, fit_key, train_resuming
 from ._ego import ego_speed
 from ._validation import check_boxes, check_future, get_entry
 from ._vrunet_data import (VRUNetDataset, _distinct_windows, box_features,
-                           mirror_standardisation, pose_features, pose_standardisation)
+                           mirror_standardisation, pose_features, pose_standardisation,
+                           standardise_pose)
 from .trajectory import one_hot, poly3_smooth
 from .nn.vrunet import MODALITIES, VRUNetLoss, VRUNetModule
 
@@ -403,9 +404,8 @@ class VRUNetEstimator(BaseNetEstimator):
             feats = pose_features(pose)
             if reset:
                 self.pose_mean_, self.pose_std_ = pose_standardisation(feats)
-            seen = feats[..., 2:] > 0
-            xy = np.where(seen, (feats[..., :2] - self.pose_mean_) / self.pose_std_, 0.0)
-            inputs["pose"] = np.concatenate([xy, feats[..., 2:]], axis=3).astype(np.float32)
+            inputs["pose"] = standardise_pose(feats, self.pose_mean_,
+                                              self.pose_std_).astype(np.float32)
             n_frames.add(pose.shape[1])
         if "scene" in self.modalities_:
             masks = self._entry(X, "scene", reset, 4)

@@ -17,7 +17,7 @@ from estimators.vrunet import bfloat16_runs_on
 from estimators.nn.mirror import mirror_pose, mirror_trajectory
 from estimators.nn.vrunet import VRUNetLoss, VRUNetModule
 from estimators._vrunet_data import (VRUNetDataset, _distinct_windows, pose_features,
-                                     pose_standardisation)
+                                     pose_standardisation, standardise_pose)
 from vrufeat.augment import flip_horizontal
 from vrufeat.boxes import mirror_boxes
 from vrufeat.datasets import make_pedestrians
@@ -404,14 +404,10 @@ def test_pose_features_are_body_relative_and_mirror_with_mirror_pose(windows):
     np.testing.assert_allclose(pose_features(moved), feats, atol=1e-12)
     # Standardised features of the mirrored windows are the mirrored standardised ones.
     mean, scale = pose_standardisation(feats)
-
-    def standardised(f):
-        return np.concatenate([np.where(f[..., 2:] > 0, (f[..., :2] - mean) / scale, 0.0),
-                               f[..., 2:]], axis=3)
-
     mirrored = pose_features(np.asarray(flip_horizontal(windows).X["pose"], dtype=np.float64))
-    expected = mirror_pose(torch.from_numpy(standardised(feats))).numpy()
-    np.testing.assert_allclose(standardised(mirrored), expected, atol=1e-3)  # float32 input
+    expected = mirror_pose(torch.from_numpy(standardise_pose(feats, mean, scale))).numpy()
+    np.testing.assert_allclose(standardise_pose(mirrored, mean, scale), expected,
+                               atol=1e-3)  # float32 input
 
 
 def test_pose_features_of_windows_with_too_few_keypoints_are_zeros():

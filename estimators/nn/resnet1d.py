@@ -46,13 +46,22 @@ class BasicBlock1d(nn.Module):
         return self.relu(out + self.shortcut(x))
 
 
+def _rowwise_linear(x, weight, bias):
+    """``x @ weight.T + bias`` as a broadcast product summed over the inputs.
+
+    Not a matrix product: BLAS kernels block the batch, so a row's rounding
+    can depend on its place in the batch (on AVX2 CPUs, by about 1e-7), and
+    predictions would then depend on the order of the windows. Works for one
+    layer (``weight (out, in)``) and for one per member (``(members, out, in)``
+    with ``x (batch, members, in)``).
+    """
+    return (x[..., None, :] * weight).sum(dim=-1) + bias
+
+
 class RowwiseLinear(nn.Linear):
     """``nn.Linear`` computed one row at a time: a row's output ignores its batch.
 
-    A broadcast product summed over the inputs instead of a matrix product:
-    BLAS kernels block the batch, so a row's rounding can depend on its place
-    in the batch (on AVX2 CPUs, by about 1e-7), and predictions would then
-    depend on the order of the windows.
+    The same parameters and initialisation; see ``_rowwise_linear`` for why.
 
     Examples
     --------
@@ -64,7 +73,7 @@ class RowwiseLinear(nn.Linear):
     """
 
     def forward(self, x):
-        return (x[..., None, :] * self.weight).sum(dim=-1) + self.bias
+        return _rowwise_linear(x, self.weight, self.bias)
 
 
 class MemberLinear(nn.Module):
@@ -94,8 +103,7 @@ class MemberLinear(nn.Module):
         self.bias = nn.Parameter(torch.stack([lay.bias.detach() for lay in layers]))
 
     def forward(self, x):
-        # As RowwiseLinear: each window's result does not depend on the batch.
-        return (x[:, :, None, :] * self.weight).sum(dim=3) + self.bias
+        return _rowwise_linear(x, self.weight, self.bias)
 
 
 class ResNet1d(nn.Module):
