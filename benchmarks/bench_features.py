@@ -1,6 +1,8 @@
 """Speed and memory of the feature transformers against a per-frame loop, a copy and a read.
 
 Also the throughput against the input size (a figure, with the ``plots`` extra).
+``SceneMaskEncoder`` is timed with both engines (numba's needs the ``fast`` extra; without
+it only numpy's rows are measured, and the report says so).
 
 Usage: OMP_NUM_THREADS=1 python benchmarks/bench_features.py [--frames N] [--scene-samples N]
 """
@@ -14,6 +16,12 @@ import tracemalloc
 from pathlib import Path
 
 import numpy as np
+
+try:
+    import numba  # noqa: F401  (only: is SceneMaskEncoder's numba engine there?)
+    ENGINES = ("numpy", "numba")
+except ImportError:
+    ENGINES = ("numpy",)
 
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -256,8 +264,10 @@ def throughput_sweep(pose, scene_samples, repeats):
     rng = np.random.default_rng(1)
     for h, w in SWEEP_SIZES:
         masks = rng.integers(0, 19, (scene_samples, OBS_LEN, h, w), dtype=np.uint8)
-        enc = SceneMaskEncoder(size=(h, w)).fit(masks)
-        times = times_in_turn({"rate": lambda: enc.transform(masks), **reads(masks)}, repeats)
+        encoders = {f"rate_{e}": SceneMaskEncoder(size=(h, w), engine=e).fit(masks)
+                    for e in ENGINES}
+        times = times_in_turn({**{key: (lambda enc=enc: enc.transform(masks))
+                                  for key, enc in encoders.items()}, **reads(masks)}, repeats)
         rows.append({"transformer": "SceneMaskEncoder", "frame_size": f"{h}x{w}",
                      "bytes_per_sample": masks[0].nbytes,
                      **{key: scene_samples / t.min() for key, t in times.items()}})
@@ -275,7 +285,8 @@ def draw_sweep(sweep):
                     ylabel="frames / s", title="Pose features")
         rs = [r for r in sweep if r["transformer"] == "SceneMaskEncoder"]
         mb = [r["bytes_per_sample"] / 1e6 for r in rs]
-        for key, label, style in [("rate", "SceneMaskEncoder", "o-"),
+        for key, label, style in [*((f"rate_{e}", f"SceneMaskEncoder({e})", "o-")
+                                    for e in ENGINES),
                                   ("sum_rate", "read: np.sum", "s--"),
                                   ("count_nonzero_rate", "read: np.count_nonzero", "^--")]:
             scene_ax.plot(mb, [m * r[key] for m, r in zip(mb, rs)], style, label=label)
@@ -327,8 +338,9 @@ def main():
     rng = np.random.default_rng(0)
     masks = rng.integers(0, 19, (args.scene_samples, OBS_LEN, 360, 640), dtype=np.uint8)
     naive_n = min(args.naive_samples, args.scene_samples)
-    for n_jobs in (1, 2):
-        row = measure(f"SceneMaskEncoder(n_jobs={n_jobs})", SceneMaskEncoder(n_jobs=n_jobs),
+    for engine, n_jobs in [("numpy", 1), *((e, n) for e in ENGINES[1:] for n in (1, 2))]:
+        row = measure(f"SceneMaskEncoder(engine={engine!r}, n_jobs={n_jobs})",
+                      SceneMaskEncoder(n_jobs=n_jobs, engine=engine),
                       masks, scene_naive, (naive_n, masks[:naive_n]), args.scene_samples,
                       "samples", args.repeats, target=500, with_reads=True)
         row["naive_rate"] = row.pop("loop_rate")
@@ -374,7 +386,7 @@ def main():
                           "call)", size=(10, 4))
     notes = (
         f"\n\nBest of {args.repeats} rounds after a warm-up, one thread "
-        "(`OMP_NUM_THREADS=1`) except `SceneMaskEncoder(n_jobs=2)`. Pose and context: "
+        "(`OMP_NUM_THREADS=1`) except the `n_jobs=2` row. Pose and context: "
         f"{n_frames:,} frames in windows of {OBS_LEN} (synthetic pedestrians from "
         "`make_pedestrians`, tiled); temporal transformers on the `LegGeometry` features of "
         "those windows. `baseline`: a straightforward per-frame Python loop, timed on the "
@@ -383,7 +395,10 @@ def main():
         "`np.stack([(m == c).mean(axis=1) for c in classes])` on the first "
         f"{naive_n} samples. Scene: {args.scene_samples} windows of {OBS_LEN} random class "
         "masks of 360x640 (Cityscapes train ids 0-18; the encoder's speed does not depend on "
-        "the content). `copy`: `np.array(X, copy=True)` of the same input (a fresh output, "
+        "the content), with its two engines: `numpy` (a comparison and a sum over time per "
+        "class) and `numba` (the `fast` extra: the five classes counted in one read)"
+        + ("" if "numba" in ENGINES else " (numba is not installed here: no numba rows)")
+        + ". `copy`: `np.array(X, copy=True)` of the same input (a fresh output, "
         "like the transformers'); each round calls `transform` and then the copy (and for "
         "`SceneMaskEncoder` the two reads below), so that they meet the same load; `of copy` "
         "(and `of np.sum`, `of np.count_nonzero` below) is the median over the rounds of "

@@ -1,6 +1,8 @@
 """Tests of the scene encoders (vrufeat.scene)."""
 
+import importlib.util
 import pickle
+import sys
 import tracemalloc
 
 import cv2
@@ -16,6 +18,11 @@ from vrufeat.scene import LABEL_MAPS, SCENE_CLASSES, SceneContextEncoder, SceneM
 #: A dict label map with multi-id classes (car, truck, bus; runs and isolated ids).
 MULTI = {"road": [0], "car": [13, 14, 15], "pedestrian": [11, 12], "sidewalk": [1, 3],
          "traffic_sign": [7]}
+
+
+#: SceneMaskEncoder's engines; numba's tests skip where the ``fast`` extra is not installed.
+ENGINES = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(
+    importlib.util.find_spec("numba") is None, reason="needs numba (the fast extra)"))]
 
 
 def masks(n=3, T=5, H=24, W=40, high=20, seed=0, dtype=np.uint8):
@@ -34,9 +41,10 @@ def naive(M, size, ids):
 @pytest.mark.parametrize("label_map", ["cityscapes", "cityscapes_label_ids", MULTI])
 @pytest.mark.parametrize("shape, size", [((24, 40), (24, 40)), ((51, 102), (24, 40)),
                                          ((13, 17), (24, 40)), ((30, 20), (20, 30))])
-def test_matches_naive_reference(label_map, shape, size):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_matches_naive_reference(label_map, shape, size, engine):
     M = masks(H=shape[0], W=shape[1], high=34)
-    enc = SceneMaskEncoder(label_map=label_map, size=size).fit(M)
+    enc = SceneMaskEncoder(label_map=label_map, size=size, engine=engine).fit(M)
     ids = LABEL_MAPS[label_map] if isinstance(label_map, str) else MULTI
     out = enc.transform(M)
     assert out.shape == (3, 5) + size and out.dtype == np.float32
@@ -63,12 +71,13 @@ EDGE_INPUTS = {
 
 @pytest.mark.parametrize("form", list(EDGE_INPUTS))
 @pytest.mark.parametrize("size", [(24, 40), (10, 17), (7, 9), (31, 50)])
-def test_edge_inputs_match_naive_reference(form, size):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_edge_inputs_match_naive_reference(form, size, engine):
     """Ids over all of [0, 255] (most in no class) and sizes that do not divide the masks
     (shrinking and enlarging), on inputs that are views, read-only or one frame long."""
     M = masks(high=256)
     X = EDGE_INPUTS[form](M)
-    out = SceneMaskEncoder(label_map=MULTI, size=size).fit(X).transform(X)
+    out = SceneMaskEncoder(label_map=MULTI, size=size, engine=engine).fit(X).transform(X)
     assert_allclose(out, naive(np.ascontiguousarray(X), size, MULTI), rtol=1e-6, atol=0)
 
 
@@ -96,21 +105,23 @@ def test_resize_commutes_with_time_mean():
         assert_array_equal(mean_then_resize, resize_then_mean)
 
 
-def test_known_values_and_other_ids():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_known_values_and_other_ids(engine):
     M = np.full((1, 4, 2, 3), 255, dtype=np.uint8)  # ignore everywhere
     M[0, :, 0, 0] = [0, 0, 13, 11]  # road twice, car, person
     M[0, :3, 1, 2] = 7  # traffic sign in 3 of 4 frames
-    out = SceneMaskEncoder(size=None).fit_transform(M)
+    out = SceneMaskEncoder(size=None, engine=engine).fit_transform(M)
     assert_array_equal(out[0, :, 0, 0], [0.5, 0.25, 0.25, 0, 0])
     assert_array_equal(out[0, :, 1, 2], [0, 0, 0, 0, 0.75])
     assert out.sum() == 1.75
     nothing = np.array([[[[2, 3, 4], [18, 100, 254]]]], dtype=np.uint8)
-    assert not SceneMaskEncoder(size=None).fit_transform(nothing).any()
+    assert not SceneMaskEncoder(size=None, engine=engine).fit_transform(nothing).any()
 
 
-def test_input_forms_and_threads_give_the_same(tmp_path):
+@pytest.mark.parametrize("engine", ENGINES)
+def test_input_forms_and_threads_give_the_same(tmp_path, engine):
     M = masks(n=5, T=6)
-    enc = SceneMaskEncoder(size=(12, 20)).fit(M)
+    enc = SceneMaskEncoder(size=(12, 20), engine=engine).fit(M)
     out = enc.transform(M)
     mm = np.lib.format.open_memmap(tmp_path / "m.npy", mode="w+", dtype=np.uint8,
                                    shape=M.shape)
@@ -134,28 +145,31 @@ def test_list_of_windows_of_different_lengths_and_sizes():
         SceneMaskEncoder(size=None).fit([a, b]).transform([a, b])
 
 
-def test_other_integer_dtypes_and_out_of_range_ids():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_other_integer_dtypes_and_out_of_range_ids(engine):
     M = masks(high=20).astype(np.int32)
     M[0, 0, :3, :3] = [[-1, 256, 13 + 256], [-13, 1000, 0], [11, 1, 7]]
     expected_input = np.where((M >= 0) & (M <= 255), M, 255).astype(np.uint8)
-    enc = SceneMaskEncoder(size=None).fit(M)
+    enc = SceneMaskEncoder(size=None, engine=engine).fit(M)
     assert_array_equal(enc.transform(M), enc.transform(expected_input))
     assert_array_equal(enc.transform(M.astype(np.int64)), enc.transform(expected_input))
 
 
-def test_long_windows_count_past_255_frames():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_long_windows_count_past_255_frames(engine):
     M = np.zeros((1, 300, 2, 2), dtype=np.uint8)
     M[0, :299, 0, 0] = 13
-    out = SceneMaskEncoder(size=None).fit_transform(M)
+    out = SceneMaskEncoder(size=None, engine=engine).fit_transform(M)
     assert_allclose(out[0, :2, 0, 0], [1 / 300, 299 / 300], rtol=1e-6)
     assert_array_equal(out[0, 0, 1], [1, 1])
 
 
-def test_peak_memory_is_bounded():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_peak_memory_is_bounded(engine):
     """No (n, T, H, W, 5) one-hot: the extra memory does not grow with n."""
     def peak_extra(n):
         M = masks(n=n, T=10, H=60, W=80)
-        enc = SceneMaskEncoder(label_map=MULTI, size=None).fit(M)
+        enc = SceneMaskEncoder(label_map=MULTI, size=None, engine=engine).fit(M)
         tracemalloc.start()
         out = enc.transform(M)
         peak = tracemalloc.get_traced_memory()[1]
@@ -165,6 +179,40 @@ def test_peak_memory_is_bounded():
     small, large = peak_extra(4), peak_extra(40)
     one_hot = 40 * 10 * 5 * 60 * 80
     assert large < small + 10_000 and large < one_hot / 20
+
+
+#: MULTI with a class that has no id (its channel is all zeros).
+NO_SIGNS = {**MULTI, "traffic_sign": []}
+
+
+@pytest.mark.parametrize("label_map", ["cityscapes", MULTI, NO_SIGNS])
+@pytest.mark.parametrize("T", [1, 5, 256])
+def test_engines_give_identical_output(label_map, T):
+    pytest.importorskip("numba")
+    M = masks(n=2, T=T, H=17, W=33, high=256, seed=T)
+    outs = [SceneMaskEncoder(label_map=label_map, size=(9, 40), engine=e).fit(M).transform(M)
+            for e in ("numpy", "numba")]
+    assert_array_equal(outs[0], outs[1])
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_class_without_ids_gives_zeros(engine):
+    M = masks(high=20)
+    out = SceneMaskEncoder(label_map=NO_SIGNS, size=None, engine=engine).fit_transform(M)
+    assert not out[:, SCENE_CLASSES.index("traffic_sign")].any()
+    assert_allclose(out, naive(M, M.shape[2:], NO_SIGNS), rtol=1e-6)
+
+
+def test_engine_auto_uses_numba_where_installed(monkeypatch):
+    installed = importlib.util.find_spec("numba") is not None
+    assert SceneMaskEncoder().fit().engine_ == ("numba" if installed else "numpy")
+    assert SceneMaskEncoder(engine="numpy").fit().engine_ == "numpy"
+    monkeypatch.setitem(sys.modules, "vrufeat._scene_numba", None)  # as if numba were absent
+    assert SceneMaskEncoder().fit().engine_ == "numpy"
+    with pytest.raises(ImportError, match=r"engine='numba'\) needs numba: pip install"):
+        SceneMaskEncoder(engine="numba").fit()
+    with pytest.raises(ValueError, match="engine"):
+        SceneMaskEncoder(engine="cuda").fit()
 
 
 def test_input_not_modified():

@@ -42,10 +42,14 @@ class SceneMaskEncoder(TransformerMixin, BaseEstimator):
 
     Windows are processed one at a time and the one-hot encoding is never
     built: per pixel the frames of each class are counted in ``uint8`` (or
-    wider when ``T > 255``), a cache-sized tile of rows at a time, so that
-    the memory needed beyond the input and the output stays under about one
-    window's masks (per thread) whatever the number of windows, and a
-    memory-mapped input is read window by window. Nearest-neighbour
+    wider when ``T > 255``), so that the memory needed beyond the input and
+    the output stays under about one window's masks (per thread) whatever
+    the number of windows, and a memory-mapped input is read window by
+    window. The ``numba`` engine (the ``fast`` extra: ``pip install
+    vrufeat[fast]``) counts all five classes in one read of the masks; the
+    ``numpy`` engine compares and sums each class in turn over cache-sized
+    tiles of rows, several times slower (``benchmarks/bench_features.py``);
+    both give the same output. Nearest-neighbour
     resizing picks the same source pixel in every frame, so it commutes with
     the mean over time: it is applied to the frames when it shrinks them and
     to the counts otherwise, whichever touches fewer pixels.
@@ -57,18 +61,25 @@ class SceneMaskEncoder(TransformerMixin, BaseEstimator):
         sidewalk 1, traffic sign 7, person 11, car 13). ``"cityscapes_label_ids"``:
         label ids (road 7, sidewalk 8, traffic sign 20, person 24, car 26).
         A dict maps each name of ``SCENE_CLASSES`` to a list of ids in
-        [0, 255] (an id may belong to one class only).
+        [0, 255] (an id may belong to one class only; an empty list gives a
+        channel of zeros).
     size : tuple of (height, width) or None, default=(360, 640)
         Output resolution. None keeps the masks' resolution (then all windows
         must share it).
     n_jobs : int or None, default=None
         Threads that encode windows in parallel (None: 1, -1: all cores);
         the result does not depend on it.
+    engine : {"auto", "numba", "numpy"}, default="auto"
+        How the classes are counted: ``"numba"`` needs numba (the ``fast``
+        extra), ``"auto"`` uses it where it is installed and numpy otherwise.
+        The result does not depend on it.
 
     Attributes
     ----------
     class_ids_ : dict of str to tuple of int
         Ids counted for each output channel.
+    engine_ : str
+        The engine that counts: ``"numba"`` or ``"numpy"``.
 
     See Also
     --------
@@ -92,12 +103,14 @@ class SceneMaskEncoder(TransformerMixin, BaseEstimator):
         "label_map": [StrOptions(set(LABEL_MAPS)), dict],
         "size": [tuple, list, None],
         "n_jobs": [Integral, None],
+        "engine": [StrOptions({"auto", "numba", "numpy"})],
     }
 
-    def __init__(self, label_map="cityscapes", size=(360, 640), n_jobs=None):
+    def __init__(self, label_map="cityscapes", size=(360, 640), n_jobs=None, engine="auto"):
         self.label_map = label_map
         self.size = size
         self.n_jobs = n_jobs
+        self.engine = engine
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X=None, y=None):
@@ -119,6 +132,7 @@ class SceneMaskEncoder(TransformerMixin, BaseEstimator):
         """
         self.class_ids_ = _class_ids(self.label_map)
         _check_size(self.size)
+        self.engine_ = "numpy" if _counter(self.engine) is _class_means else "numba"
         if X is not None:
             _check_masks(X)
         return self
@@ -148,11 +162,12 @@ class SceneMaskEncoder(TransformerMixin, BaseEstimator):
             h, w = (int(v) for v in self.size)
         runs = [_runs(self.class_ids_[name]) for name in SCENE_CLASSES]
         unused = _unused_id(self.class_ids_)
+        counter = _counter(self.engine_)
         out = np.empty((len(windows), len(SCENE_CLASSES), h, w), dtype=np.float32)
 
         def encode(rows):
             for i in rows:
-                _mean_mask(windows[i], runs, unused, (h, w), out=out[i])
+                _mean_mask(windows[i], runs, unused, (h, w), counter, out=out[i])
 
         # numpy releases the GIL in its loops, so threads share the work without copies.
         n_jobs = min(effective_n_jobs(self.n_jobs), len(windows))
@@ -166,6 +181,20 @@ class SceneMaskEncoder(TransformerMixin, BaseEstimator):
         tags.input_tags.three_d_array = True
         tags.transformer_tags.preserves_dtype = []
         return tags
+
+
+def _counter(engine):
+    """``class_means(masks, runs, out)`` of ``engine`` (``"auto"``: numba where installed)."""
+    if engine == "numpy":
+        return _class_means
+    try:
+        from ._scene_numba import class_means
+    except ImportError as exc:
+        if engine == "auto":
+            return _class_means
+        raise ImportError("SceneMaskEncoder(engine='numba') needs numba: pip install "
+                          "'vrufeat[fast]' (or use engine='numpy')") from exc
+    return class_means
 
 
 def _class_ids(label_map):
@@ -257,36 +286,52 @@ def _as_uint8(masks, unused):
     return np.where((masks >= 0) & (masks <= 255), masks, unused).astype(np.uint8)
 
 
-def _mean_mask(masks, runs, unused, size, out):
-    """Write the ``(5, h, w)`` mean one-hot mask of one window's ``(T, H, W)`` masks."""
+def _mean_mask(masks, runs, unused, size, class_means, out):
+    """Write the ``(5, h, w)`` mean one-hot mask of one window's ``(T, H, W)`` masks.
+
+    ``class_means(masks, runs, out)`` writes the per-channel fractions at the
+    masks' resolution (an engine's function).
+    """
     T, H, W = masks.shape
     h, w = size
     masks = _as_uint8(np.asarray(masks), unused)
-    shrink = h * w < H * W
-    if shrink:
+    if h * w < H * W:
         masks = np.stack([cv2.resize(m, (w, h), interpolation=cv2.INTER_NEAREST)
                           for m in masks])
-    counts = _class_counts(masks, runs)
-    for k, plane in enumerate(counts):
-        if not shrink and (H, W) != (h, w):
-            plane = cv2.resize(plane, (w, h), interpolation=cv2.INTER_NEAREST)
-        out[k] = plane
+    if masks.shape[1:] == (h, w):
+        class_means(masks, runs, out)
+        return
+    means = np.empty((len(runs), H, W), dtype=np.float32)
+    class_means(masks, runs, means)
+    for k, plane in enumerate(means):
+        out[k] = cv2.resize(plane, (w, h), interpolation=cv2.INTER_NEAREST)
+
+
+def _count_dtype(n_frames):
+    """The smallest unsigned integer type (int32 past uint16) that counts ``n_frames``."""
+    return np.uint8 if n_frames <= 255 else np.uint16 if n_frames <= 65535 else np.int32
+
+
+def _class_means(masks, runs, out):
+    """The numpy engine's fractions: :func:`_class_counts` over the number of frames."""
+    T = masks.shape[0]
+    out[...] = _class_counts(masks, runs, _count_dtype(T))
     out /= np.float32(T)  # in float32: faster than dividing the integer counts
 
 
-def _class_counts(masks, runs):
+def _class_counts(masks, runs, acc_dtype):
     """Per channel and pixel, the number of frames whose id is in one of the channel's runs.
 
-    Works on tiles of rows across all frames, sized to stay in the CPU cache:
-    per class one comparison over the tile, then one sum over time. A lookup
-    table from id to class (``cv2.LUT``, ``np.take``) would read each byte once,
-    but it looks up about ten times slower than numpy compares, so one pass
-    through it costs more than these two passes per class (measured).
+    The numpy engine. Works on tiles of rows across all frames, sized to stay
+    in the CPU cache: per class one comparison over the tile, then one sum
+    over time. A lookup table from id to class (``cv2.LUT``, ``np.take``)
+    would read each byte once, but it looks up about ten times slower than
+    numpy compares, so one pass through it costs more than these two passes
+    per class (measured). A channel without ids counts nothing.
     """
     T, H, W = masks.shape
-    acc_dtype = np.uint8 if T <= 255 else np.uint16 if T <= 65535 else np.int32
     rows = min(H, max(1, _TILE_BYTES // (T * W)))
-    counts = np.empty((len(runs), H, W), dtype=acc_dtype)
+    counts = np.zeros((len(runs), H, W), dtype=acc_dtype)
     hit = np.empty((T, rows, W), dtype=bool)
     if any(len(channel) > 1 for channel in runs):
         part = np.empty_like(hit)
@@ -296,6 +341,8 @@ def _class_counts(masks, runs):
         tile = masks[:, top:top + rows]
         n_rows = tile.shape[1]
         for k, channel in enumerate(runs):
+            if not channel:
+                continue
             for j, (lo, hi) in enumerate(channel):
                 dest = hit[:, :n_rows] if j == 0 else part[:, :n_rows]
                 if lo == hi:
