@@ -158,6 +158,14 @@ class VRUNetEstimator(BaseNetEstimator):
         needs "context" in ``modalities``.
     head_hidden : int, default=128
         Hidden width of each task head.
+    traj_decoder : {"lstm", "mlp"}, default="lstm"
+        The paper's LSTM trajectory decoder (one displacement per step), or
+        two fully connected layers over the fused encoding and the window's
+        box features that predict every future offset at once (as
+        :class:`~estimators.BoxTrajectoryRegressor` does; several times
+        faster to train on a CPU).
+    traj_hidden : int, default=256
+        Width of the ``"mlp"`` decoder's layers.
     dropout : float, default=0.0
         Dropout in the fully connected layers.
     image_size : tuple of int, default=(1920, 1080)
@@ -271,6 +279,8 @@ class VRUNetEstimator(BaseNetEstimator):
         "context_hidden": [Interval(Integral, 1, None, closed="left")],
         "ego_speed": ["boolean"],
         "head_hidden": [Interval(Integral, 1, None, closed="left")],
+        "traj_decoder": [StrOptions({"lstm", "mlp"})],
+        "traj_hidden": [Interval(Integral, 1, None, closed="left")],
         "dropout": [Interval(Real, 0, 1, closed="left")],
         "image_size": [tuple, list],
         "flip": ["boolean"],
@@ -286,7 +296,8 @@ class VRUNetEstimator(BaseNetEstimator):
                  traj_l2=3e-4, filters=256, stride=2, hidden=256, lstm_layers=2,
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), scene_label_map="cityscapes",
-                 context_hidden=64, ego_speed=False, head_hidden=128, dropout=0.0,
+                 context_hidden=64, ego_speed=False, head_hidden=128, traj_decoder="lstm",
+                 traj_hidden=256, dropout=0.0,
                  image_size=(1920, 1080), flip=True, flip_average=True,
                  early_stopping=False, validation_fraction=0.1, patience=10,
                  checkpoint_dir=None, inference_dtype="float32", device="cpu",
@@ -315,6 +326,8 @@ class VRUNetEstimator(BaseNetEstimator):
         self.context_hidden = context_hidden
         self.ego_speed = ego_speed
         self.head_hidden = head_hidden
+        self.traj_decoder = traj_decoder
+        self.traj_hidden = traj_hidden
         self.dropout = dropout
         self.image_size = image_size
         self.flip = flip
@@ -542,7 +555,10 @@ class VRUNetEstimator(BaseNetEstimator):
             stride=self.stride, hidden=self.hidden, lstm_layers=self.lstm_layers,
             scene_size=tuple(self.scene_size), scene_filters=tuple(self.scene_filters),
             scene_fc=tuple(self.scene_fc), context_hidden=self.context_hidden,
-            head_hidden=self.head_hidden, dropout=self.dropout, flip=self.flip,
+            head_hidden=self.head_hidden, traj_decoder=self.traj_decoder,
+            traj_hidden=self.traj_hidden,
+            obs_len=X["box"].shape[1] if "box" in X else None, dropout=self.dropout,
+            flip=self.flip,
             flip_average=self.flip_average,
             mirror_classes=tuple(tuple(FLIP_ORIENTATION.tolist()) if t == "orientation"
                                  else None for t in self.tasks_))

@@ -25,7 +25,8 @@ def windows():
     dict(modalities=("pose", "box", "scene", "context")),
     dict(modalities=("pose", "scene"), traj_target="centre"),
     dict(modalities=("box", "context"), tasks=()),
-], ids=["all", "no-box-centre", "trajectory-only"])
+    dict(modalities=("box", "context"), traj_decoder="mlp", traj_hidden=8),
+], ids=["all", "no-box-centre", "trajectory-only", "mlp-decoder"])
 def test_onnx_predictions_match_torch(windows, tmp_path, settings):
     net = VRUNetEstimator(**TINY, **settings).fit(windows.X, windows.y)
     path = net.export_onnx(tmp_path / "vrunet.onnx")

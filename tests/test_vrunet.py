@@ -11,7 +11,7 @@ from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 from sklearn.model_selection import GridSearchCV, GroupKFold
 
-from estimators import VRUNetEstimator
+from estimators import ConstantVelocity, VRUNetEstimator
 from estimators.trajectory import poly3_smooth
 from estimators.vrunet import bfloat16_runs_on
 from estimators.nn.mirror import mirror_pose, mirror_trajectory
@@ -293,6 +293,38 @@ def test_bad_labels(windows):
         VRUNetEstimator(modalities=("box",), **TINY).fit(windows.X, y)
 
 
+@pytest.mark.parametrize("modalities", [("box", "context"), ("pose",)])
+def test_mlp_decoder_reads_the_box_window(modalities):
+    """Its first layer takes the fused encoding and, with boxes, every frame's box features."""
+    net = VRUNetModule(modalities, context_features=3, filters=4, hidden=8, head_hidden=4,
+                       context_hidden=4, horizon=6, traj_decoder="mlp", traj_hidden=8,
+                       obs_len=9)
+    inputs = {k: v for k, v in _module_inputs().items() if k in (*modalities, "traj_scale")}
+    fused = 8 + (4 if "context" in modalities else 0)  # box or pose encoding, context LSTM
+    assert net.traj_mlp[0][0].in_features == fused + (9 * 12 if "box" in modalities else 0)
+    assert net(**inputs)[5].shape == (6, 6, 4)
+    assert not hasattr(net, "traj_decoder")
+    with pytest.raises(ValueError, match="needs obs_len"):
+        VRUNetModule(("box",), traj_decoder="mlp")
+    with pytest.raises(ValueError, match="traj_decoder must be"):
+        VRUNetModule(("box",), traj_decoder="gru")
+
+
+def test_mlp_decoder_learns_the_motion_better_than_constant_velocity():
+    """Synthetic walkers, 30 training tracks: MSE_0.5 31 vs 40 (the LSTM decoder: 73)."""
+    tracks = make_pedestrians(40, random_state=5)
+    ws = SlidingWindow(10, 15, stride=4).transform(tracks)
+    held_out = np.isin(ws.groups, np.unique(ws.groups)[::4])  # a quarter of the videos
+    train, test = ws[~held_out], ws[held_out]
+    est = VRUNetEstimator(modalities=("box",), tasks=(), traj_decoder="mlp", filters=8,
+                          hidden=16, traj_hidden=64, lr=3e-3, lr_schedule="cosine",
+                          batch_size=64, max_epochs=15, random_state=0).fit(train.X, train.y)
+    mse = trajectory_errors(test.y["trajectory"], est.predict_trajectory(test.X))["mse_0.5"]
+    cv = ConstantVelocity().fit(train.X, train.y)
+    baseline = trajectory_errors(test.y["trajectory"], cv.predict_trajectory(test.X))["mse_0.5"]
+    assert mse < baseline
+
+
 def test_module_shapes_with_every_modality():
     net = VRUNetModule(MODS := ("pose", "box", "scene", "context"), context_features=3,
                        filters=4, hidden=8, head_hidden=4, scene_size=(16, 24),
@@ -324,11 +356,12 @@ def _mirrored(inputs):
     return {**inputs, **{k: v for k, v in VRUNetModule._mirror(full).items() if k in inputs}}
 
 
-def test_flip_average_makes_the_module_mirror_equivariant():
+@pytest.mark.parametrize("decoder", ["lstm", "mlp"])
+def test_flip_average_makes_the_module_mirror_equivariant(decoder):
     net = VRUNetModule(("pose", "box", "scene", "context"), context_features=3, filters=4,
                        hidden=8, head_hidden=4, scene_size=(16, 24),
                        scene_filters=(4, 4, 4, 4), scene_fc=(8,), horizon=5,
-                       flip_average=True,
+                       traj_decoder=decoder, traj_hidden=8, obs_len=9, flip_average=True,
                        mirror_classes=(None, None, (0, 1, 3, 2), None, None)).eval()
     inputs = _module_inputs()
     with torch.no_grad():
@@ -363,8 +396,10 @@ def test_flip_mirrors_a_random_half_of_a_training_batch():
     torch.testing.assert_close(flipped[2][mirror], back[2][mirror])
 
 
-def test_estimator_predictions_of_mirrored_windows_are_mirrored(windows):
-    est = VRUNetEstimator(modalities=("pose", "box"), **TINY).fit(windows.X, windows.y)
+@pytest.mark.parametrize("decoder", ["lstm", "mlp"])
+def test_estimator_predictions_of_mirrored_windows_are_mirrored(windows, decoder):
+    est = VRUNetEstimator(modalities=("pose", "box"), traj_decoder=decoder, traj_hidden=8,
+                          **TINY).fit(windows.X, windows.y)
     mirrored = flip_horizontal(windows)
     out, back = est.predict_all(windows.X), est.predict_all(mirrored.X)
     np.testing.assert_allclose(mirror_boxes(back["trajectory"], 1920), out["trajectory"],

@@ -161,12 +161,17 @@ class VRUNetModule(nn.Module):
 
     Each modality in ``modalities`` has an encoder; their outputs are fused
     by concatenation along the channel axis and fed to one fully connected
-    head per classification task and to the trajectory decoder, an LSTM
-    initialised with the box encoder's state (or, without boxes, with a
-    projection of the fused encoding) that predicts the future boxes (or
-    centres) as offsets from the last observed box, accumulated from one
-    displacement per step, in units of the last box's height (multiplied by
-    ``traj_scale``, so near and far pedestrians move alike).
+    head per classification task and to the trajectory decoder. The paper's
+    decoder (``traj_decoder="lstm"``) is an LSTM initialised with the box
+    encoder's state (or, without boxes, with a projection of the fused
+    encoding) that predicts the future boxes (or centres) as offsets from the
+    last observed box, accumulated from one displacement per step;
+    ``traj_decoder="mlp"`` instead reads the fused encoding together with the
+    window's box features (flattened) through two fully connected layers of
+    ``traj_hidden`` units and predicts all the offsets at once, as
+    :class:`~estimators.BoxTrajectoryRegressor` does. Offsets are in units of
+    the last box's height (multiplied by ``traj_scale``, so near and far
+    pedestrians move alike).
 
     With ``flip``, a random half of every training batch is mirrored
     left-right on the way in (boxes, keypoints, scene masks; the context is
@@ -212,6 +217,14 @@ class VRUNetModule(nn.Module):
         LSTM units of the context branch.
     head_hidden : int, default=128
         Hidden width of each task head.
+    traj_decoder : {"lstm", "mlp"}, default="lstm"
+        The paper's recurrent decoder, or fully connected layers over the
+        fused encoding and the box window (then ``obs_len`` is needed with
+        the box input).
+    traj_hidden : int, default=256
+        Width of the fully connected layers of the ``"mlp"`` decoder.
+    obs_len : int or None, default=None
+        Frames of the box input (``"mlp"`` decoder with boxes).
     dropout : float, default=0.0
         Dropout in the FC layers.
     flip : bool, default=False
@@ -238,13 +251,18 @@ class VRUNetModule(nn.Module):
                  filters=256, stride=2, hidden=256, lstm_layers=2, scene_channels=5,
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), context_hidden=64, head_hidden=128,
-                 dropout=0.0, flip=False, flip_average=False, mirror_classes=None):
+                 traj_decoder="lstm", traj_hidden=256, obs_len=None, dropout=0.0,
+                 flip=False, flip_average=False, mirror_classes=None):
         super().__init__()
         unknown = set(modalities) - set(MODALITIES)
         if not modalities or unknown:
             raise ValueError(f"modalities must be a non-empty subset of {MODALITIES}, "
                              f"got {modalities!r}")
         self.modalities = tuple(m for m in MODALITIES if m in modalities)
+        if traj_decoder not in ("lstm", "mlp"):
+            raise ValueError(f"traj_decoder must be 'lstm' or 'mlp', got {traj_decoder!r}")
+        if traj_decoder == "mlp" and "box" in modalities and not obs_len:
+            raise ValueError("traj_decoder='mlp' with the box input needs obs_len")
         self.horizon = horizon
         self.traj_dim = traj_dim
         self.lstm_layers = lstm_layers
@@ -273,7 +291,11 @@ class VRUNetModule(nn.Module):
         self.heads = nn.ModuleList(
             nn.Sequential(nn.Linear(fused, head_hidden), nn.ReLU(), nn.Dropout(dropout),
                           nn.Linear(head_hidden, k)) for k in n_classes)
-        if horizon > 0:
+        if horizon > 0 and traj_decoder == "mlp":
+            flat = fused + (obs_len * box_features if "box" in self.modalities else 0)
+            self.traj_mlp = nn.Sequential(_mlp([flat, traj_hidden, traj_hidden], dropout),
+                                          nn.Linear(traj_hidden, horizon * traj_dim))
+        elif horizon > 0:
             if "box" not in self.modalities:
                 self.traj_init = nn.Linear(fused, 2 * lstm_layers * hidden)
             self.traj_decoder = nn.LSTM(fused, hidden, num_layers=lstm_layers,
@@ -377,6 +399,10 @@ class VRUNetModule(nn.Module):
         n = fused.shape[0]
         if self.horizon == 0:
             return logits + (fused.new_zeros(n, 0, self.traj_dim, dtype=torch.float32),)
+        if hasattr(self, "traj_mlp"):
+            z = fused if box_state is None else torch.cat([fused, inputs["box"].flatten(1)], 1)
+            offsets = self.traj_mlp(z).float().view(n, self.horizon, self.traj_dim)
+            return logits + (offsets * traj_scale.float()[:, None, None],)
         if box_state is None:
             h, c = torch.tanh(self.traj_init(fused)).view(
                 n, 2, self.lstm_layers, self.hidden).permute(1, 2, 0, 3).contiguous()
