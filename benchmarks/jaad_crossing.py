@@ -48,7 +48,7 @@ from vrufeat.boxes import BoxFeatures  # noqa: E402
 from vrufeat.datasets import CONTEXT, load_jaad  # noqa: E402
 from vrufeat.leakage import ANNOTATED, select_inputs  # noqa: E402
 from vrufeat.metrics import best_threshold, track_bootstrap  # noqa: E402
-from vrufeat.motion import attribute_columns, motion_features  # noqa: E402
+from vrufeat.motion import attribute_columns, motion_features, trend_features  # noqa: E402
 from vrufeat.scene import SceneContextEncoder  # noqa: E402
 from vrufeat.temporal import TemporalPooling  # noqa: E402
 from vrufeat.windows import SlidingWindow  # noqa: E402
@@ -239,6 +239,20 @@ def _motion_gbm(names, seed, params):
         _gbm(seed, params))
 
 
+def motion_trend_features(X, context_names):
+    """``motion_features`` then ``trend_features`` (``vrufeat.motion``), one row per window."""
+    return np.hstack([motion_features(X, context_names), trend_features(X, context_names)])
+
+
+def _trend_gbm(names, seed, params):
+    # Unweighted, larger and more regularised trees, chosen by 5-fold CV on train + val
+    # with videos kept whole: F1 of the rarer positives gains from unweighted probabilities.
+    return make_pipeline(
+        FunctionTransformer(motion_trend_features, kw_args={"context_names": names}),
+        _gbm(seed, {"class_weight": None, "max_leaf_nodes": 31, "l2_regularization": 10.0,
+                    **params}))
+
+
 def _motion_logistic(names, seed, params):
     return make_pipeline(
         FunctionTransformer(motion_features, kw_args={"context_names": names}),
@@ -279,6 +293,10 @@ def _vrunet(names, seed, params):
         "dropout": 0.2, "random_state": seed, **params})
 
 
+#: The one model fitted without class weights (its own decision is the unweighted 0.5).
+TREND_GBM = "HGB on box-motion + trend features, no class weights"
+
+
 def models(quick=False):
     """The benchmark's models; those whose estimators are not importable are left out.
 
@@ -291,6 +309,7 @@ def models(quick=False):
               _baseline_gbm, fixed=iters),
         Model("HGB on box-motion + ego-vehicle features", "boxes, context", _motion_gbm,
               grid=[{"max_leaf_nodes": 7}, {"max_leaf_nodes": 15}], fixed=iters),
+        Model(TREND_GBM, "boxes, context", _trend_gbm, fixed=iters),
         Model("logistic regression on box-motion + ego-vehicle features", "boxes, context",
               _motion_logistic, grid=[{"C": 0.03}, {"C": 0.3}], seeded=False),
         Model("soft vote of that logistic regression and HGB", "boxes, context",
@@ -744,8 +763,8 @@ one label per track, JAAD default split. Test windows: JAAD_all
 {facts_by_subset['all']['n']} ({facts_by_subset['all']['positives']} positive), JAAD_beh
 {facts_by_subset['beh']['n']} ({facts_by_subset['beh']['positives']} positive). Train fits,
 val selects the hyper-parameters (by AUC, where a model has a grid), test is scored once.
-Class imbalance: balanced class weights, no data dropped; the decision in the main table
-is each model's own class-weighted prediction (probability 0.5, or the SVM's decision), as
+Class imbalance: balanced class weights (except {TREND_GBM}), no data dropped; the decision in
+the main table is each model's own prediction (probability 0.5, or the SVM's decision), as
 the benchmark rounds its scores; a second table scores thresholds chosen on val
 (`vrufeat.metrics.best_threshold`; val has {facts_by_subset['beh']['tracks']['val']} JAAD_beh
 and {facts_by_subset['all']['tracks']['val']} JAAD_all tracks). Seeds {list(seeds)}: cells

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from vrufeat.motion import attribute_columns, motion_features
+from vrufeat.motion import TREND_LAGS, attribute_columns, motion_features, trend_features
 from vrufeat.windows import ATTRIBUTE_CODES
 
 NAMES = ("traffic_light", "vehicle", "ped_crossing")
@@ -74,3 +74,47 @@ def test_attribute_columns_without_attributes():
     assert out.shape == (3, 0)
     with pytest.raises(ValueError, match=r"shape \(n, T, k\)"):
         attribute_columns(np.zeros((3, 2)), ("vehicle",))
+
+
+def _long_window(x0=400.0, step=10.0, grow=0.0, frames=16):
+    """A 40 x 100 px box from ``x0``, ``step`` px a frame, ``grow`` px a frame taller."""
+    t = np.arange(frames, dtype=float)
+    x, top = x0 + step * t, 500 - grow * t
+    box = np.stack([x, top, x + 40, np.full(frames, 600.0)], axis=1)[None]
+    vehicle = np.where(t < frames // 2, 0, 3)  # stopped, then decelerating
+    context = np.stack([np.zeros(frames), vehicle], axis=1)[None]
+    return {"box": box, "context": context}
+
+
+def test_trend_features_hand_values():
+    out = trend_features(_long_window(), ("ped_crossing", "vehicle"))[0]
+    assert out.shape == (4 * len(TREND_LAGS) + 11 + 4,)
+    for i, lag in enumerate(TREND_LAGS):  # 0.1 box heights a frame towards the centre
+        np.testing.assert_allclose(out[4 * i:4 * i + 4], [lag / 10, lag / 10, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(out[12:16], [0, 0, 0.1, 0], atol=1e-12)  # steady, slope 0.1
+    np.testing.assert_allclose(out[16:21], [550 / 1920, 590 / 1920, 600 / 1080, 100 / 1080,
+                                            (600 - 540) / 100])
+    np.testing.assert_allclose(out[21:23], [0.1, 0], atol=1e-12)
+    np.testing.assert_allclose(out[23:], [3, 0, 3, 1.5])  # ego action last, first, change, mean
+
+
+def test_trend_features_mirror_scale_and_no_vehicle():
+    names = ("ped_crossing", "vehicle")
+    left = trend_features(_long_window(), names)[0]
+    right = trend_features(_long_window(x0=1480.0, step=-10.0), names)[0]  # mirrored
+    assert right[0] == pytest.approx(-left[0]) and right[1] == pytest.approx(left[1])
+    assert right[14] == pytest.approx(left[14])  # slope towards the centre
+    closer = trend_features(_long_window(step=0.0, grow=2.0), names)[0]
+    assert closer[3] == pytest.approx(np.log(130 / 122))  # 4 frames: 122 px to 130 px tall
+    assert closer[15] > 0 and closer[1] == 0
+    X = _long_window()
+    alone = trend_features({"box": X["box"], "context": X["context"][..., :1]},
+                           ("ped_crossing",))
+    np.testing.assert_allclose(alone[0], left[:23])
+
+
+def test_trend_features_bad_input():
+    with pytest.raises(ValueError, match="more than 15 frames, got 3"):
+        trend_features(_window(), NAMES)
+    with pytest.raises(TypeError, match="'box' and 'context'"):
+        trend_features({"box": _long_window()["box"]}, ("ped_crossing", "vehicle"))
