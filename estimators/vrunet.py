@@ -161,7 +161,7 @@ class VRUNetEstimator(BaseNetEstimator):
     traj_decoder : {"lstm", "mlp"}, default="lstm"
         The paper's LSTM trajectory decoder (one displacement per step), or
         two fully connected layers over the fused encoding and the window's
-        box features that predict every future offset at once (as
+        box and context features that predict every future offset at once (as
         :class:`~estimators.BoxTrajectoryRegressor` does; several times
         faster to train on a CPU).
     traj_hidden : int, default=256
@@ -557,7 +557,7 @@ class VRUNetEstimator(BaseNetEstimator):
             scene_fc=tuple(self.scene_fc), context_hidden=self.context_hidden,
             head_hidden=self.head_hidden, traj_decoder=self.traj_decoder,
             traj_hidden=self.traj_hidden,
-            obs_len=X["box"].shape[1] if "box" in X else None, dropout=self.dropout,
+            obs_len=self.obs_len_, dropout=self.dropout,
             flip=self.flip,
             flip_average=self.flip_average,
             mirror_classes=tuple(tuple(FLIP_ORIENTATION.tolist()) if t == "orientation"

@@ -118,3 +118,7 @@ def test_trend_features_bad_input():
         trend_features(_window(), NAMES)
     with pytest.raises(TypeError, match="'box' and 'context'"):
         trend_features({"box": _long_window()["box"]}, ("ped_crossing", "vehicle"))
+    flat = _long_window()
+    flat["box"][0, 3, 3] = flat["box"][0, 3, 1]  # a box of height 0
+    with pytest.raises(ValueError, match="positive height"):
+        trend_features(flat, ("ped_crossing", "vehicle"))

@@ -294,17 +294,18 @@ def test_bad_labels(windows):
 
 
 @pytest.mark.parametrize("modalities", [("box", "context"), ("pose",)])
-def test_mlp_decoder_reads_the_box_window(modalities):
-    """Its first layer takes the fused encoding and, with boxes, every frame's box features."""
+def test_mlp_decoder_reads_the_box_and_context_windows(modalities):
+    """Its first layer takes the fused encoding and every frame's box and context features."""
     net = VRUNetModule(modalities, context_features=3, filters=4, hidden=8, head_hidden=4,
                        context_hidden=4, horizon=6, traj_decoder="mlp", traj_hidden=8,
                        obs_len=9)
     inputs = {k: v for k, v in _module_inputs().items() if k in (*modalities, "traj_scale")}
     fused = 8 + (4 if "context" in modalities else 0)  # box or pose encoding, context LSTM
-    assert net.traj_mlp[0][0].in_features == fused + (9 * 12 if "box" in modalities else 0)
+    windows = 9 * (12 + 3) if "box" in modalities else 0  # 9 frames of box and context
+    assert net.traj_mlp[0][0].in_features == fused + windows
     assert net(**inputs)[5].shape == (6, 6, 4)
     assert not hasattr(net, "traj_decoder")
-    with pytest.raises(ValueError, match="needs obs_len"):
+    with pytest.raises(ValueError, match="context input needs obs_len"):
         VRUNetModule(("box",), traj_decoder="mlp")
     with pytest.raises(ValueError, match="traj_decoder must be"):
         VRUNetModule(("box",), traj_decoder="gru")

@@ -210,6 +210,8 @@ def trend_features(X, context_names, image_size=(1920, 1080)):
                          f"got {n_frames}")
     cx = (box[..., 0] + box[..., 2]) / 2
     height, bottom = box[..., 3] - box[..., 1], box[..., 3]
+    if not (height > 0).all():  # also catches NaN
+        raise ValueError("trend_features needs finite boxes of positive height (y2 > y1)")
     mean_height = height.mean(1)
     side = np.sign(cx[:, -1] - width / 2)
     cols = []

@@ -167,9 +167,10 @@ class VRUNetModule(nn.Module):
     encoding) that predicts the future boxes (or centres) as offsets from the
     last observed box, accumulated from one displacement per step;
     ``traj_decoder="mlp"`` instead reads the fused encoding together with the
-    window's box features (flattened) through two fully connected layers of
-    ``traj_hidden`` units and predicts all the offsets at once, as
-    :class:`~estimators.BoxTrajectoryRegressor` does. Offsets are in units of
+    window's box and context features (every frame's, flattened) through two
+    fully connected layers of ``traj_hidden`` units and predicts all the
+    offsets at once, as :class:`~estimators.BoxTrajectoryRegressor` does
+    with the boxes and the vehicle's action. Offsets are in units of
     the last box's height (multiplied by ``traj_scale``, so near and far
     pedestrians move alike).
 
@@ -219,12 +220,12 @@ class VRUNetModule(nn.Module):
         Hidden width of each task head.
     traj_decoder : {"lstm", "mlp"}, default="lstm"
         The paper's recurrent decoder, or fully connected layers over the
-        fused encoding and the box window (then ``obs_len`` is needed with
-        the box input).
+        fused encoding and the box and context windows (then ``obs_len`` is
+        needed with either input).
     traj_hidden : int, default=256
         Width of the fully connected layers of the ``"mlp"`` decoder.
     obs_len : int or None, default=None
-        Frames of the box input (``"mlp"`` decoder with boxes).
+        Frames of the box and context inputs (``"mlp"`` decoder).
     dropout : float, default=0.0
         Dropout in the FC layers.
     flip : bool, default=False
@@ -261,8 +262,10 @@ class VRUNetModule(nn.Module):
         self.modalities = tuple(m for m in MODALITIES if m in modalities)
         if traj_decoder not in ("lstm", "mlp"):
             raise ValueError(f"traj_decoder must be 'lstm' or 'mlp', got {traj_decoder!r}")
-        if traj_decoder == "mlp" and "box" in modalities and not obs_len:
-            raise ValueError("traj_decoder='mlp' with the box input needs obs_len")
+        # Inputs whose every frame the "mlp" decoder reads.
+        self.traj_windows = tuple(m for m in ("box", "context") if m in self.modalities)
+        if traj_decoder == "mlp" and self.traj_windows and not obs_len:
+            raise ValueError("traj_decoder='mlp' with the box or context input needs obs_len")
         self.horizon = horizon
         self.traj_dim = traj_dim
         self.lstm_layers = lstm_layers
@@ -292,7 +295,8 @@ class VRUNetModule(nn.Module):
             nn.Sequential(nn.Linear(fused, head_hidden), nn.ReLU(), nn.Dropout(dropout),
                           nn.Linear(head_hidden, k)) for k in n_classes)
         if horizon > 0 and traj_decoder == "mlp":
-            flat = fused + (obs_len * box_features if "box" in self.modalities else 0)
+            per_frame = {"box": box_features, "context": context_features}
+            flat = fused + sum(obs_len * per_frame[m] for m in self.traj_windows)
             self.traj_mlp = nn.Sequential(_mlp([flat, traj_hidden, traj_hidden], dropout),
                                           nn.Linear(traj_hidden, horizon * traj_dim))
         elif horizon > 0:
@@ -400,7 +404,7 @@ class VRUNetModule(nn.Module):
         if self.horizon == 0:
             return logits + (fused.new_zeros(n, 0, self.traj_dim, dtype=torch.float32),)
         if hasattr(self, "traj_mlp"):
-            z = fused if box_state is None else torch.cat([fused, inputs["box"].flatten(1)], 1)
+            z = torch.cat([fused, *(inputs[m].flatten(1) for m in self.traj_windows)], 1)
             offsets = self.traj_mlp(z).float().view(n, self.horizon, self.traj_dim)
             return logits + (offsets * traj_scale.float()[:, None, None],)
         if box_state is None:
