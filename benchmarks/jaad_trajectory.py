@@ -7,8 +7,10 @@ reference code's 13,624 (the published figures' test set) include 20 that span a
 (the docstring of ``SlidingWindow.trajectory_benchmark`` counts them).
 Training windows come from the train split with stride 2 (denser windows of
 the same tracks). Val selects the configuration; test is predicted once per
-row. Models: the constant-velocity baseline, VRUNet's trajectory head (box,
-box + context) and ``BoxTrajectoryRegressor`` (box, box + ego action).
+row. Models: the constant-velocity baseline, VRUNet (box + context) with the
+paper's LSTM trajectory decoder and with the fully connected one
+(``traj_decoder="mlp"``), the latter also with action heads (the multi-task
+effect), and ``BoxTrajectoryRegressor`` (box, box + ego action).
 Errors are broken down by horizon, ego-vehicle action and pedestrian
 distance (box height). With ``--dataset pie`` the same protocol runs on PIE
 (``load_pie``, its set split; PIE's published setting is the same windows), the
@@ -18,7 +20,7 @@ prints those figures marked as not reproduced here and exits. Run::
 
     python benchmarks/jaad_trajectory.py [--quick] [--archive PATH] [--dataset pie --pie PATH]
 
-(6 minutes on 2 quiet cores, 20 under load; ``--quick`` is a smoke run that writes nothing).
+(about 40 minutes on 2 cores; ``--quick`` is a smoke run that writes nothing).
 """
 
 import argparse
@@ -58,30 +60,39 @@ HEIGHT_BINS = (0, 50, 100, 200, np.inf)
 VRUNET_CPU = dict(filters=64, hidden=64, lr=2e-3, batch_size=128, lr_schedule="cosine",
                   random_state=0)
 VRUNET_EPOCHS = 8
+#: Epochs of VRUNet with the fully connected decoder (about 8x cheaper per epoch on a CPU).
+VRUNET_MLP_EPOCHS = 30
 #: The action heads of the multi-task row (the labels JAAD has for every pedestrian).
 MULTI_TASKS = ("gait", "attention", "crossing")
+#: Name of the multi-task row: VRUNet with action heads.
+MULTI_ROW = f"VRUNet multi-task ({', '.join(MULTI_TASKS)} heads)"
 #: Test windows drawn in the example-paths figure.
 N_EXAMPLES = 8
 
 
 def candidates(quick, dataset="jaad"):
     """``(row name, inputs, estimator)``, fitted in parallel (VRUNet first: the longest)."""
-    vr = {**VRUNET_CPU, "max_epochs": 1 if quick else VRUNET_EPOCHS}
+    lstm = {**VRUNET_CPU, "max_epochs": 1 if quick else VRUNET_EPOCHS}
+    mlp = {**VRUNET_CPU, "traj_decoder": "mlp", "max_epochs": 1 if quick else VRUNET_MLP_EPOCHS}
     bt = {"max_epochs": 2, "random_state": 0} if quick else {"random_state": 0}
-    multi = f"VRUNet multi-task ({', '.join(MULTI_TASKS)} heads)"
     if dataset == "pie":  # no ego action in PIE; its OBD speed instead
         context = "box + context (traffic objects, ego speed)"
-        vr_context = dict(modalities=("box", "context"), ego_speed=True, **vr)
+        vr_context = dict(modalities=("box", "context"), ego_speed=True)
         bt_ego = ("box + ego speed", BoxTrajectoryRegressor(ego_column=None, ego_speed=True,
                                                             **bt))
     else:
         context = "box + context (scene, ego action)"
-        vr_context = dict(modalities=("box", "context"), **vr)
+        vr_context = dict(modalities=("box", "context"))
         bt_ego = ("box + ego action", BoxTrajectoryRegressor(**bt))
-    # VRUNet on boxes alone is left out: each VRUNet fit is the bulk of the run.
+    # VRUNet on boxes alone, and the LSTM decoder with action heads, are left out: the
+    # LSTM decoder's fits are the bulk of the run.
     return [
-        ("VRUNet trajectory head", context, VRUNetEstimator(tasks=(), **vr_context)),
-        (multi, context, VRUNetEstimator(tasks=MULTI_TASKS, **vr_context)),
+        ("VRUNet trajectory head, LSTM decoder", context,
+         VRUNetEstimator(tasks=(), **vr_context, **lstm)),
+        ("VRUNet trajectory head, MLP decoder", context,
+         VRUNetEstimator(tasks=(), **vr_context, **mlp)),
+        (f"{MULTI_ROW}, MLP decoder", context,
+         VRUNetEstimator(tasks=MULTI_TASKS, **vr_context, **mlp)),
         ("BoxTrajectoryRegressor", "box", BoxTrajectoryRegressor(ego_column=None, **bt)),
         ("BoxTrajectoryRegressor", *bt_ego),
     ]
@@ -244,14 +255,15 @@ def main(argv=None):
     label = f"{rows[best]['model']} ({rows[best]['inputs']})"
     details = (breakdown(predictions[best], test, label)
                + breakdown(predictions[0], test, rows[0]["model"]))
-    single, multi = (next(i for i, r in enumerate(rows) if r["model"].startswith(prefix))
-                     for prefix in ("VRUNet trajectory", "VRUNet multi"))
+    single, multi = (next(i for i, r in enumerate(rows) if r["model"] == name)
+                     for name in ("VRUNet trajectory head, MLP decoder",
+                                  f"{MULTI_ROW}, MLP decoder"))
     vrunet = min((i for i, r in enumerate(rows) if r["model"].startswith("VRUNet")),
                  key=lambda i: rows[i]["val_mse_1.5"])
     dedicated = min((i for i, r in enumerate(rows) if r["model"].startswith("BoxTraj")),
                     key=lambda i: rows[i]["val_mse_1.5"])
-    effect = (f"Multi-task effect ({rows[multi]['inputs']}; test MSE_1.5 / CF_MSE): "
-              f"trajectory head alone {rows[single]['mse_1.5']:.0f} / "
+    effect = (f"Multi-task effect (MLP decoder, {rows[multi]['inputs']}; test MSE_1.5 / "
+              f"CF_MSE): trajectory head alone {rows[single]['mse_1.5']:.0f} / "
               f"{rows[single]['cf_mse']:.0f}, with the {', '.join(MULTI_TASKS)} heads "
               f"{rows[multi]['mse_1.5']:.0f} / {rows[multi]['cf_mse']:.0f} "
               f"({rows[multi]['mse_1.5'] / rows[single]['mse_1.5']:.3f}x).")
