@@ -17,12 +17,6 @@ from pathlib import Path
 
 import numpy as np
 
-try:
-    import numba  # noqa: F401  (only: is SceneMaskEncoder's numba engine there?)
-    ENGINES = ("numpy", "numba")
-except ImportError:
-    ENGINES = ("numpy",)
-
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -36,6 +30,8 @@ from vrufeat.temporal import StackFrames, TemporalImputer, TemporalPooling  # no
 from vrufeat.windows import SlidingWindow  # noqa: E402
 
 K = {name: i for i, name in enumerate(KEYPOINTS)}
+#: SceneMaskEncoder's engines to time: numba's where it is installed (``"auto"`` finds it).
+ENGINES = ("numpy",) + (("numba",) if SceneMaskEncoder().fit().engine_ == "numba" else ())
 OBS_LEN = 30
 #: Frames of the per-frame Python loops (timed, then extrapolated to the full input).
 LOOP_FRAMES = 20_000

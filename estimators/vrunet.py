@@ -556,10 +556,8 @@ class VRUNetEstimator(BaseNetEstimator):
             scene_size=tuple(self.scene_size), scene_filters=tuple(self.scene_filters),
             scene_fc=tuple(self.scene_fc), context_hidden=self.context_hidden,
             head_hidden=self.head_hidden, traj_decoder=self.traj_decoder,
-            traj_hidden=self.traj_hidden,
-            obs_len=self.obs_len_, dropout=self.dropout,
-            flip=self.flip,
-            flip_average=self.flip_average,
+            traj_hidden=self.traj_hidden, obs_len=self.obs_len_, dropout=self.dropout,
+            flip=self.flip, flip_average=self.flip_average,
             mirror_classes=tuple(tuple(FLIP_ORIENTATION.tolist()) if t == "orientation"
                                  else None for t in self.tasks_))
 

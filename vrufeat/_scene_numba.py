@@ -73,7 +73,7 @@ def _count_one(masks, lo, span, acc):
     for t in range(masks.shape[0]):
         row = masks[t]
         for p in range(masks.shape[1]):
-            acc[p] += np.uint8(row[p] - lo) <= span
+            acc[p] += _hit(row[p], lo, span, span)
 
 
 #: Pixels counted at a time: the counts of a block stay in the CPU cache and need no

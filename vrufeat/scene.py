@@ -52,7 +52,7 @@ class SceneMaskEncoder(TransformerMixin, BaseEstimator):
     both give the same output. Nearest-neighbour
     resizing picks the same source pixel in every frame, so it commutes with
     the mean over time: it is applied to the frames when it shrinks them and
-    to the counts otherwise, whichever touches fewer pixels.
+    to the fractions otherwise, whichever touches fewer pixels.
 
     Parameters
     ----------
@@ -169,7 +169,8 @@ class SceneMaskEncoder(TransformerMixin, BaseEstimator):
             for i in rows:
                 _mean_mask(windows[i], runs, unused, (h, w), counter, out=out[i])
 
-        # numpy releases the GIL in its loops, so threads share the work without copies.
+        # numpy's loops and the numba kernels release the GIL, so threads share the work
+        # without copies.
         n_jobs = min(effective_n_jobs(self.n_jobs), len(windows))
         Parallel(n_jobs=n_jobs, prefer="threads")(
             delayed(encode)(rows) for rows in np.array_split(np.arange(len(windows)), n_jobs))
