@@ -8,9 +8,9 @@ reference code's 13,624 (the published figures' test set) include 20 that span a
 Training windows come from the train split with stride 2 (denser windows of
 the same tracks). Val selects the configuration; test is predicted once per
 row. Models: the constant-velocity baseline, VRUNet (box + context) with the
-paper's LSTM trajectory decoder and with the fully connected one
-(``traj_decoder="mlp"``), the latter also with action heads (the multi-task
-effect), and ``BoxTrajectoryRegressor`` (box, box + ego action).
+paper's LSTM trajectory decoder, VRUNet (box + ego action) with the fully connected
+one (``traj_decoder="mlp"``), also with action heads (the multi-task effect),
+and ``BoxTrajectoryRegressor`` (box, box + ego action).
 Errors are broken down by horizon, ego-vehicle action and pedestrian
 distance (box height). With ``--dataset pie`` the same protocol runs on PIE
 (``load_pie``, its set split; PIE's published setting is the same windows), the
@@ -20,7 +20,8 @@ prints those figures marked as not reproduced here and exits. Run::
 
     python benchmarks/jaad_trajectory.py [--quick] [--archive PATH] [--dataset pie --pie PATH]
 
-(about 40 minutes on 2 cores; ``--quick`` is a smoke run that writes nothing).
+(11 to 20 minutes on 2 cores with ``--n-jobs 2``; ``--quick`` is a smoke run that writes
+nothing).
 """
 
 import argparse
@@ -60,8 +61,14 @@ HEIGHT_BINS = (0, 50, 100, 200, np.inf)
 VRUNET_CPU = dict(filters=64, hidden=64, lr=2e-3, batch_size=128, lr_schedule="cosine",
                   random_state=0)
 VRUNET_EPOCHS = 8
-#: Epochs of VRUNet with the fully connected decoder (about 8x cheaper per epoch on a CPU).
-VRUNET_MLP_EPOCHS = 30
+#: VRUNet with the fully connected decoder (about 8x cheaper per epoch on a CPU): 30
+#: epochs, dropout instead of the L2 penalty, and on JAAD the vehicle's action as the only
+#: context column. Chosen on val (MSE_1.5, one seed, trajectory head alone): 750; every
+#: context column 809, dropout 0.2 764, L2 1e-4 811, lr 3e-3 over 50 epochs 783; the
+#: decoder reading the box's place at every frame (before this setting's change) 806.
+VRUNET_MLP = dict(traj_decoder="mlp", dropout=0.1, traj_l2=0.0, max_epochs=30)
+#: JAAD's context column of the vehicle's action (``vrufeat.datasets.CONTEXT``).
+EGO_COLUMN = 4
 #: The action heads of the multi-task row (the labels JAAD has for every pedestrian).
 MULTI_TASKS = ("gait", "attention", "crossing")
 #: Name of the multi-task row: VRUNet with action heads.
@@ -73,26 +80,27 @@ N_EXAMPLES = 8
 def candidates(quick, dataset="jaad"):
     """``(row name, inputs, estimator)``, fitted in parallel (VRUNet first: the longest)."""
     lstm = {**VRUNET_CPU, "max_epochs": 1 if quick else VRUNET_EPOCHS}
-    mlp = {**VRUNET_CPU, "traj_decoder": "mlp", "max_epochs": 1 if quick else VRUNET_MLP_EPOCHS}
+    mlp = {**VRUNET_CPU, **VRUNET_MLP, **({"max_epochs": 1} if quick else {})}
     bt = {"max_epochs": 2, "random_state": 0} if quick else {"random_state": 0}
     if dataset == "pie":  # no ego action in PIE; its OBD speed instead
-        context = "box + context (traffic objects, ego speed)"
-        vr_context = dict(modalities=("box", "context"), ego_speed=True)
+        context = mlp_context = "box + context (traffic objects, ego speed)"
+        vr_context = mlp_vr_context = dict(modalities=("box", "context"), ego_speed=True)
         bt_ego = ("box + ego speed", BoxTrajectoryRegressor(ego_column=None, ego_speed=True,
                                                             **bt))
     else:
-        context = "box + context (scene, ego action)"
+        context, mlp_context = "box + context (scene, ego action)", "box + ego action"
         vr_context = dict(modalities=("box", "context"))
+        mlp_vr_context = dict(vr_context, context_columns=(EGO_COLUMN,))
         bt_ego = ("box + ego action", BoxTrajectoryRegressor(**bt))
     # VRUNet on boxes alone, and the LSTM decoder with action heads, are left out: the
     # LSTM decoder's fits are the bulk of the run.
     return [
         ("VRUNet trajectory head, LSTM decoder", context,
          VRUNetEstimator(tasks=(), **vr_context, **lstm)),
-        ("VRUNet trajectory head, MLP decoder", context,
-         VRUNetEstimator(tasks=(), **vr_context, **mlp)),
-        (f"{MULTI_ROW}, MLP decoder", context,
-         VRUNetEstimator(tasks=MULTI_TASKS, **vr_context, **mlp)),
+        ("VRUNet trajectory head, MLP decoder", mlp_context,
+         VRUNetEstimator(tasks=(), **mlp_vr_context, **mlp)),
+        (f"{MULTI_ROW}, MLP decoder", mlp_context,
+         VRUNetEstimator(tasks=MULTI_TASKS, **mlp_vr_context, **mlp)),
         ("BoxTrajectoryRegressor", "box", BoxTrajectoryRegressor(ego_column=None, **bt)),
         ("BoxTrajectoryRegressor", *bt_ego),
     ]

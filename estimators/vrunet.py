@@ -150,6 +150,11 @@ class VRUNetEstimator(BaseNetEstimator):
         FC widths of the scene branch (the paper's).
     scene_label_map : str or dict, default="cityscapes"
         Class ids of the masks, passed to ``SceneMaskEncoder``.
+    context_columns : sequence of int or None, default=None
+        Columns of ``X["context"]`` the context branch reads (None: every
+        one). JAAD's scene columns are nearly constant within a video, and on
+        its trajectory benchmark the vehicle's action alone (``(4,)``)
+        predicts better than every column (val MSE_1.5 750 against 809).
     context_hidden : int, default=64
         Units of the context LSTM.
     ego_speed : bool, default=False
@@ -276,6 +281,7 @@ class VRUNetEstimator(BaseNetEstimator):
         "scene_filters": [tuple, list],
         "scene_fc": [tuple, list],
         "scene_label_map": [str, dict],
+        "context_columns": ["array-like", None],
         "context_hidden": [Interval(Integral, 1, None, closed="left")],
         "ego_speed": ["boolean"],
         "head_hidden": [Interval(Integral, 1, None, closed="left")],
@@ -296,8 +302,8 @@ class VRUNetEstimator(BaseNetEstimator):
                  traj_l2=3e-4, filters=256, stride=2, hidden=256, lstm_layers=2,
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), scene_label_map="cityscapes",
-                 context_hidden=64, ego_speed=False, head_hidden=128, traj_decoder="lstm",
-                 traj_hidden=256, dropout=0.0,
+                 context_columns=None, context_hidden=64, ego_speed=False, head_hidden=128,
+                 traj_decoder="lstm", traj_hidden=256, dropout=0.0,
                  image_size=(1920, 1080), flip=True, flip_average=True,
                  early_stopping=False, validation_fraction=0.1, patience=10,
                  checkpoint_dir=None, inference_dtype="float32", device="cpu",
@@ -323,6 +329,7 @@ class VRUNetEstimator(BaseNetEstimator):
         self.scene_filters = scene_filters
         self.scene_fc = scene_fc
         self.scene_label_map = scene_label_map
+        self.context_columns = context_columns
         self.context_hidden = context_hidden
         self.ego_speed = ego_speed
         self.head_hidden = head_hidden
@@ -429,7 +436,7 @@ class VRUNetEstimator(BaseNetEstimator):
             inputs["scene_id"] = inverse
             n_frames.add(masks.shape[1])
         if "context" in self.modalities_:
-            context = self._entry(X, "context", reset, 3)
+            context = self._context_columns(self._entry(X, "context", reset, 3))
             if reset:
                 self.context_categories_ = [np.unique(context[..., j])
                                             for j in range(context.shape[2])]
@@ -447,6 +454,18 @@ class VRUNetEstimator(BaseNetEstimator):
         else:  # fit adds it once the targets have set the scale
             self._add_traj_scale(inputs, last_box)
         return inputs, last_box
+
+    def _context_columns(self, context):
+        """The columns ``context_columns`` of ``X["context"]`` (all with None)."""
+        if self.context_columns is None:
+            return context
+        cols = np.asarray(self.context_columns)
+        k = context.shape[2]
+        if cols.ndim != 1 or len(cols) == 0 or not np.issubdtype(cols.dtype, np.integer) \
+                or len(set(cols.tolist())) != len(cols) or cols.min() < 0 or cols.max() >= k:
+            raise ValueError(f"context_columns must be distinct column indices of "
+                             f"X['context'] (0 to {k - 1}), got {self.context_columns!r}")
+        return context[..., cols]
 
     def _scene_encoder(self):
         return SceneMaskEncoder(label_map=self.scene_label_map, size=tuple(self.scene_size))

@@ -107,6 +107,20 @@ def test_input_is_not_modified(windows):
         assert np.array_equal(y[k], windows.y[k])
 
 
+def test_context_columns_select_what_the_context_branch_reads(windows):
+    est = VRUNetEstimator(modalities=("box", "context"), context_columns=[4],
+                          **{**TINY, "max_epochs": 1}).fit(windows.X, windows.y)
+    vehicle = windows.X["context"][..., 4]
+    assert [c.tolist() for c in est.context_categories_] == [np.unique(vehicle).tolist()]
+    X = SliceDict(**{k: v.copy() for k, v in windows.X.items()})
+    X["context"][..., :4] = 1 - X["context"][..., :4]  # columns it does not read
+    assert np.array_equal(est.predict_proba(X)[0], est.predict_proba(windows.X)[0])
+    for bad in ([5], [], [4, 4], [1.5]):
+        with pytest.raises(ValueError, match="context_columns"):
+            VRUNetEstimator(modalities=("box", "context"), context_columns=bad,
+                            **TINY).fit(windows.X, windows.y)
+
+
 def test_centres_smoothing_and_box_free_trajectory(windows):
     est = VRUNetEstimator(modalities=("pose",), traj_target="centre", **TINY)
     est.fit(windows.X, windows.y)
@@ -295,15 +309,24 @@ def test_bad_labels(windows):
 
 @pytest.mark.parametrize("modalities", [("box", "context"), ("pose",)])
 def test_mlp_decoder_reads_the_box_and_context_windows(modalities):
-    """Its first layer takes the fused encoding and every frame's box and context features."""
+    """Its first layer takes the fused encoding, every frame's box motion and context features
+    and the last frame's box place; the earlier frames' places do not reach it."""
     net = VRUNetModule(modalities, context_features=3, filters=4, hidden=8, head_hidden=4,
                        context_hidden=4, horizon=6, traj_decoder="mlp", traj_hidden=8,
                        obs_len=9)
     inputs = {k: v for k, v in _module_inputs().items() if k in (*modalities, "traj_scale")}
     fused = 8 + (4 if "context" in modalities else 0)  # box or pose encoding, context LSTM
-    windows = 9 * (12 + 3) if "box" in modalities else 0  # 9 frames of box and context
+    windows = 9 * (8 + 3) + 4 if "box" in modalities else 0  # 9 frames of motion, context
     assert net.traj_mlp[0][0].in_features == fused + windows
     assert net(**inputs)[5].shape == (6, 6, 4)
+    if "box" in modalities:
+        net.eval()
+        moved = {**inputs, "box": inputs["box"].clone()}
+        moved["box"][:, :-1, 8:] += 1.0
+        windows_of = lambda x: torch.cat(net._traj_windows(x), 1)  # noqa: E731
+        assert torch.equal(windows_of(moved), windows_of(inputs))
+        moved["box"][:, -1, 8:] += 1.0
+        assert not torch.equal(windows_of(moved), windows_of(inputs))
     assert not hasattr(net, "traj_decoder")
     with pytest.raises(ValueError, match="context input needs obs_len"):
         VRUNetModule(("box",), traj_decoder="mlp")

@@ -8,6 +8,9 @@ from .resnet1d import MultiTaskCrossEntropy
 
 #: Input modalities of VRUNet, in the order their encodings are fused.
 MODALITIES = ("pose", "box", "scene", "context")
+#: Leading box features per frame that describe motion (the box relative to the last one
+#: and its frame difference); the rest place the box in the image.
+BOX_MOTION = 8
 
 
 class ConvEmbedding(nn.Module):
@@ -167,7 +170,8 @@ class VRUNetModule(nn.Module):
     encoding) that predicts the future boxes (or centres) as offsets from the
     last observed box, accumulated from one displacement per step;
     ``traj_decoder="mlp"`` instead reads the fused encoding together with the
-    window's box and context features (every frame's, flattened) through two
+    window's box motion and context features (every frame's, flattened) and
+    the box's place in the image at the last frame through two
     fully connected layers of ``traj_hidden`` units and predicts all the
     offsets at once, as :class:`~estimators.BoxTrajectoryRegressor` does
     with the boxes and the vehicle's action. Offsets are in units of
@@ -186,8 +190,9 @@ class VRUNetModule(nn.Module):
     ----------
     modalities : tuple of str, default=("pose", "box", "scene")
         Non-empty subset of ``MODALITIES``.
-    box_features : int, default=8
-        Values per frame of the box input.
+    box_features : int, default=12
+        Values per frame of the box input: ``BOX_MOTION`` motion features,
+        then the box's place in the image.
     context_features : int, default=0
         Values per frame of the context input (used when "context" is a
         modality).
@@ -295,8 +300,9 @@ class VRUNetModule(nn.Module):
             nn.Sequential(nn.Linear(fused, head_hidden), nn.ReLU(), nn.Dropout(dropout),
                           nn.Linear(head_hidden, k)) for k in n_classes)
         if horizon > 0 and traj_decoder == "mlp":
-            per_frame = {"box": box_features, "context": context_features}
-            flat = fused + sum(obs_len * per_frame[m] for m in self.traj_windows)
+            per_frame = {"box": min(box_features, BOX_MOTION), "context": context_features}
+            flat = (fused + sum(obs_len * per_frame[m] for m in self.traj_windows)
+                    + max(box_features - BOX_MOTION, 0) * ("box" in self.traj_windows))
             self.traj_mlp = nn.Sequential(_mlp([flat, traj_hidden, traj_hidden], dropout),
                                           nn.Linear(traj_hidden, horizon * traj_dim))
         elif horizon > 0:
@@ -305,6 +311,23 @@ class VRUNetModule(nn.Module):
             self.traj_decoder = nn.LSTM(fused, hidden, num_layers=lstm_layers,
                                         batch_first=True)
             self.traj_out = nn.Linear(hidden, traj_dim)
+
+    def _traj_windows(self, inputs):
+        """The flattened windows the "mlp" decoder reads besides the fused encoding.
+
+        Every frame's motion features of the box and context, but the box's
+        place in the image at the last frame only: fed at every frame, the
+        places let the decoder recall the training videos' paths (on JAAD's
+        val, 15 frames of places gave an MSE_1.5 of 806, the last frame's 750).
+        """
+        parts = []
+        for m in self.traj_windows:
+            if m == "box":
+                box = inputs["box"]
+                parts += [box[..., :BOX_MOTION].flatten(1), box[:, -1, BOX_MOTION:]]
+            else:
+                parts.append(inputs[m].flatten(1))
+        return parts
 
     def _encode_scene(self, scene, scene_id):
         if scene_id is None:
@@ -404,7 +427,7 @@ class VRUNetModule(nn.Module):
         if self.horizon == 0:
             return logits + (fused.new_zeros(n, 0, self.traj_dim, dtype=torch.float32),)
         if hasattr(self, "traj_mlp"):
-            z = torch.cat([fused, *(inputs[m].flatten(1) for m in self.traj_windows)], 1)
+            z = torch.cat([fused, *self._traj_windows(inputs)], 1)
             offsets = self.traj_mlp(z).float().view(n, self.horizon, self.traj_dim)
             return logits + (offsets * traj_scale.float()[:, None, None],)
         if box_state is None:
