@@ -81,9 +81,9 @@ class VRUNetEstimator(BaseNetEstimator):
     visibility 0, become zeros); scene masks ``(n, T, H, W)`` become their mean one-hot
     mask at ``scene_size`` with ``vrufeat.scene.SceneMaskEncoder``, computed
     once per distinct window (the pedestrians of one frame share it) and
-    encoded once per distinct mask in every batch; every context column is
-    one-hot encoded with the codes seen in ``fit`` (-1, unknown, is a code of
-    its own; codes unseen in fit encode as zeros): the information of
+    encoded once per distinct mask in every batch; every context column read
+    (``context_columns``) is one-hot encoded with the codes seen in ``fit``
+    (-1, unknown, is a code of its own; codes unseen in fit encode as zeros): the information of
     ``vrufeat.scene.SceneContextEncoder`` with the vehicle's action, without
     its NaN for unknown values. Trajectory targets are the pixel offsets of the future boxes from
     the last observed box, divided by their root mean square in training; the
@@ -165,8 +165,9 @@ class VRUNetEstimator(BaseNetEstimator):
         Hidden width of each task head.
     traj_decoder : {"lstm", "mlp"}, default="lstm"
         The paper's LSTM trajectory decoder (one displacement per step), or
-        two fully connected layers over the fused encoding and the window's
-        box and context features that predict every future offset at once (as
+        two fully connected layers over the fused encoding, the window's box
+        motion and context features and the last box's place in the image
+        that predict every future offset at once (as
         :class:`~estimators.BoxTrajectoryRegressor` does; several times
         faster to train on a CPU).
     traj_hidden : int, default=256

@@ -300,9 +300,10 @@ class VRUNetModule(nn.Module):
             nn.Sequential(nn.Linear(fused, head_hidden), nn.ReLU(), nn.Dropout(dropout),
                           nn.Linear(head_hidden, k)) for k in n_classes)
         if horizon > 0 and traj_decoder == "mlp":
-            per_frame = {"box": min(box_features, BOX_MOTION), "context": context_features}
-            flat = (fused + sum(obs_len * per_frame[m] for m in self.traj_windows)
-                    + max(box_features - BOX_MOTION, 0) * ("box" in self.traj_windows))
+            motion = min(box_features, BOX_MOTION)  # every frame's; the place: the last's
+            width = {"box": obs_len * motion + box_features - motion,
+                     "context": obs_len * context_features}
+            flat = fused + sum(width[m] for m in self.traj_windows)
             self.traj_mlp = nn.Sequential(_mlp([flat, traj_hidden, traj_hidden], dropout),
                                           nn.Linear(traj_hidden, horizon * traj_dim))
         elif horizon > 0:
