@@ -37,7 +37,8 @@ from sklearn.dummy import DummyClassifier  # noqa: E402
 from sklearn.ensemble import HistGradientBoostingClassifier, VotingClassifier  # noqa: E402
 from sklearn.linear_model import LogisticRegression  # noqa: E402
 from sklearn.metrics import (accuracy_score, balanced_accuracy_score, f1_score,  # noqa: E402
-                             precision_score, recall_score, roc_auc_score)
+                             precision_score, recall_score, roc_auc_score,
+                             roc_curve)
 from sklearn.pipeline import make_pipeline  # noqa: E402
 from sklearn.preprocessing import FunctionTransformer, StandardScaler  # noqa: E402
 
@@ -352,14 +353,46 @@ def scores(y, p, pred):
 
 #: Test scores at thresholds chosen on val (``*_val_thr``) and, as an upper bound for the
 #: analysis only, on test itself (``*_oracle``): the rounded AUC at the threshold that
-#: maximises balanced accuracy, F1 at the one that maximises F1.
+#: maximises balanced accuracy, F1 at the one that maximises F1, and ``joint_margin_oracle``
+#: (with ``thr_joint``) the most both goals can be beaten by at one threshold.
 TUNED = ("auc_rounded_val_thr", "f1_val_thr", "thr_auc_rounded", "thr_f1",
-         "auc_rounded_oracle", "f1_oracle")
+         "auc_rounded_oracle", "f1_oracle", "joint_margin_oracle", "thr_joint")
 
 
-def tuned_scores(y_val, p_val, y, p):
-    """Scores of test probabilities ``p`` at thresholds chosen on val (and on test)."""
+def joint_margin(y, p, goals):
+    """The best threshold for both goals at once: ``max_t min(BA_t - goal, F1_t - goal)``.
+
+    ``goals`` maps ``"auc_rounded"`` (balanced accuracy) and ``"f1"`` to their goals.
+    Every threshold of ``roc_curve`` is tried (predict 1 where ``p >= t``); returns
+    ``(margin, t)``: a negative margin means no threshold reaches both.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y, p = np.array([0, 0, 1, 1]), np.array([0.1, 0.6, 0.4, 0.9])
+    >>> joint_margin(y, p, {"auc_rounded": 0.7, "f1": 0.7})
+    (0.050000000000000044, 0.4)
+    """
+    fpr, tpr, thr = roc_curve(y, p, drop_intermediate=False)
+    n_pos = np.sum(y == 1)
+    tp, fp = tpr * n_pos, fpr * np.sum(y != 1)
+    f1 = np.divide(2 * tp, 2 * tp + fp + (n_pos - tp), out=np.zeros_like(tp),
+                   where=tp > 0)
+    margin = np.minimum((tpr + 1 - fpr) / 2 - goals["auc_rounded"], f1 - goals["f1"])
+    best = int(np.argmax(margin))
+    return float(margin[best]), float(thr[best])
+
+
+def tuned_scores(y_val, p_val, y, p, goals):
+    """Scores of test probabilities ``p`` at thresholds chosen on val (and on test).
+
+    ``goals``: the subset's goals, for the joint bound (:func:`joint_margin`).
+    """
     out = {}
+    if len(np.unique(y)) < 2:
+        out["joint_margin_oracle"], out["thr_joint"] = np.nan, np.nan
+    else:
+        out["joint_margin_oracle"], out["thr_joint"] = joint_margin(y, p, goals)
     for key, metric, score in (("auc_rounded", "balanced_accuracy", balanced_accuracy_score),
                                ("f1", "f1", f1_score)):
         if len(np.unique(y_val)) < 2 or len(np.unique(y)) < 2:
@@ -418,7 +451,7 @@ def evaluate(model, data, subset, regime, seeds, n_boot=200):
         preds.append(pred)
         probas.append(p)
         groups.append(group_scores(yte, pred, data["facts"]))
-        tuned.append(tuned_scores(yva, model.proba(est, Xva), yte, p))
+        tuned.append(tuned_scores(yva, model.proba(est, Xva), yte, p, GOALS_BY[subset]))
     row = {"model": model.name, "subset": subset, "regime": regime,
            "inputs": model.inputs + (", " + ", ".join(ANNOTATED)
                                      if regime == "annotated" and model.inputs != "none"
@@ -516,8 +549,15 @@ def _goal_lines(rows):
             f"threshold chosen on val ({tuned['model']}); bound with the threshold chosen on "
             f"test itself {oracle[f'{metric}_oracle']:.3f} ({oracle['model']}).")
         if metric == "f1":
-            lines.append(f"  Both JAAD_{subset} goals at once, at the models' own decision: "
-                         + (", ".join(r["model"] for r in both) if both else "no model") + ".")
+            joint = max(cands, key=lambda r: r["joint_margin_oracle"])
+            lines.append(
+                f"  Both JAAD_{subset} goals at once, at the models' own decision: "
+                + (", ".join(r["model"] for r in both) if both else "no model") + "; at one "
+                f"threshold chosen on test itself (a bound), the most both goals are beaten by "
+                f"is {joint['joint_margin_oracle']:+.4f} ± "
+                f"{joint['joint_margin_oracle_std']:.4f} (mean ± std over seeds; "
+                f"{joint['model']}, threshold {joint['thr_joint']:.3f}; negative: no "
+                f"threshold reaches both).")
     return lines
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sklearn.metrics import balanced_accuracy_score, f1_score
 from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # benchmarks/ is not installed
@@ -84,10 +85,29 @@ def test_smoke_run_on_the_sample(splits):
 def test_tuned_scores_choose_on_val_and_bound_on_test():
     y_val, p_val = np.array([0, 0, 1, 1]), np.array([0.1, 0.2, 0.6, 0.7])
     y, p = np.array([0, 1, 0, 1]), np.array([0.3, 0.5, 0.55, 0.8])
-    out = bench.tuned_scores(y_val, p_val, y, p)
+    goals = {"auc_rounded": 0.7, "f1": 0.7}
+    out = bench.tuned_scores(y_val, p_val, y, p, goals)
     assert set(out) == set(bench.TUNED)
     assert 0.2 < out["thr_auc_rounded"] < 0.6  # val's cut: test predicts 0, 1, 1, 1
     assert out["auc_rounded_val_thr"] == pytest.approx(0.75)
     assert out["auc_rounded_oracle"] == pytest.approx(0.75)
     assert out["f1_oracle"] >= out["f1_val_thr"]
-    assert np.isnan(bench.tuned_scores(np.ones(4), p_val, y, p)["f1_val_thr"])
+    assert np.isnan(bench.tuned_scores(np.ones(4), p_val, y, p, goals)["f1_val_thr"])
+    # Cut at 0.5: predicts 0, 1, 1, 1, balanced accuracy 0.75 and F1 0.8.
+    assert out["joint_margin_oracle"] == pytest.approx(0.05)
+    assert out["thr_joint"] == pytest.approx(0.5)
+
+
+def test_joint_margin_is_the_best_threshold_for_both_goals():
+    rng = np.random.default_rng(0)
+    y = rng.integers(0, 2, 300)
+    p = np.round(np.clip(0.3 * y + 0.8 * rng.random(300), 0, 1), 2)  # ties included
+    goals = {"auc_rounded": 0.8, "f1": 0.75}
+    margin, thr = bench.joint_margin(y, p, goals)
+
+    def at(t):
+        return min(balanced_accuracy_score(y, p >= t) - goals["auc_rounded"],
+                   f1_score(y, p >= t) - goals["f1"])
+
+    assert margin == pytest.approx(at(thr))
+    assert margin == pytest.approx(max(at(t) for t in np.unique(p)))
