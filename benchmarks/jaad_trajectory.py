@@ -261,13 +261,17 @@ def main(argv=None):
     best = min(range(1, len(rows)), key=lambda i: rows[i]["val_mse_1.5"])
     rows[best]["selected_on_val"] = True
     label = f"{rows[best]['model']} ({rows[best]['inputs']})"
-    details = (breakdown(predictions[best], test, label)
-               + breakdown(predictions[0], test, rows[0]["model"]))
     single, multi = (next(i for i, r in enumerate(rows) if r["model"] == name)
                      for name in ("VRUNet trajectory head, MLP decoder",
                                   f"{MULTI_ROW}, MLP decoder"))
     vrunet = min((i for i, r in enumerate(rows) if r["model"].startswith("VRUNet")),
                  key=lambda i: rows[i]["val_mse_1.5"])
+    # The best VRUNet beside the best model: where the multi-task network loses.
+    details = breakdown(predictions[best], test, label)
+    if vrunet != best:
+        details += breakdown(predictions[vrunet], test,
+                             f"{rows[vrunet]['model']} ({rows[vrunet]['inputs']})")
+    details += breakdown(predictions[0], test, rows[0]["model"])
     dedicated = min((i for i, r in enumerate(rows) if r["model"].startswith("BoxTraj")),
                     key=lambda i: rows[i]["val_mse_1.5"])
     effect = (f"Multi-task effect (MLP decoder, {rows[multi]['inputs']}; test MSE_1.5 / "
