@@ -37,8 +37,7 @@ from sklearn.dummy import DummyClassifier  # noqa: E402
 from sklearn.ensemble import HistGradientBoostingClassifier, VotingClassifier  # noqa: E402
 from sklearn.linear_model import LogisticRegression  # noqa: E402
 from sklearn.metrics import (accuracy_score, balanced_accuracy_score, f1_score,  # noqa: E402
-                             precision_score, recall_score, roc_auc_score,
-                             roc_curve)
+                             precision_score, recall_score, roc_auc_score)
 from sklearn.pipeline import make_pipeline  # noqa: E402
 from sklearn.preprocessing import FunctionTransformer, StandardScaler  # noqa: E402
 
@@ -48,7 +47,7 @@ from benchmarks._report import (markdown_table, write_figure, write_results,  # 
 from vrufeat.boxes import BoxFeatures  # noqa: E402
 from vrufeat.datasets import CONTEXT, load_jaad  # noqa: E402
 from vrufeat.leakage import ANNOTATED, select_inputs  # noqa: E402
-from vrufeat.metrics import best_threshold, track_bootstrap  # noqa: E402
+from vrufeat.metrics import best_threshold, threshold_metrics, track_bootstrap  # noqa: E402
 from vrufeat.motion import attribute_columns, motion_features, trend_features  # noqa: E402
 from vrufeat.scene import SceneContextEncoder  # noqa: E402
 from vrufeat.temporal import TemporalPooling  # noqa: E402
@@ -363,7 +362,8 @@ def joint_margin(y, p, goals):
     """The best threshold for both goals at once: ``max_t min(BA_t - goal, F1_t - goal)``.
 
     ``goals`` maps ``"auc_rounded"`` (balanced accuracy) and ``"f1"`` to their goals.
-    Every threshold of ``roc_curve`` is tried (predict 1 where ``p >= t``); returns
+    Every threshold of ``vrufeat.metrics.threshold_metrics`` is tried (predict 1 where
+    ``p >= t``); returns
     ``(margin, t)``: a negative margin means no threshold reaches both.
 
     Examples
@@ -373,12 +373,9 @@ def joint_margin(y, p, goals):
     >>> joint_margin(y, p, {"auc_rounded": 0.7, "f1": 0.7})
     (0.050000000000000044, 0.4)
     """
-    fpr, tpr, thr = roc_curve(y, p, drop_intermediate=False)
-    n_pos = np.sum(y == 1)
-    tp, fp = tpr * n_pos, fpr * np.sum(y != 1)
-    f1 = np.divide(2 * tp, 2 * tp + fp + (n_pos - tp), out=np.zeros_like(tp),
-                   where=tp > 0)
-    margin = np.minimum((tpr + 1 - fpr) / 2 - goals["auc_rounded"], f1 - goals["f1"])
+    thr, metrics = threshold_metrics(y, p)
+    margin = np.minimum(metrics["balanced_accuracy"] - goals["auc_rounded"],
+                        metrics["f1"] - goals["f1"])
     best = int(np.argmax(margin))
     return float(margin[best]), float(thr[best])
 
@@ -388,14 +385,13 @@ def tuned_scores(y_val, p_val, y, p, goals):
 
     ``goals``: the subset's goals, for the joint bound (:func:`joint_margin`).
     """
+    test_both = len(np.unique(y)) == 2
     out = {}
-    if len(np.unique(y)) < 2:
-        out["joint_margin_oracle"], out["thr_joint"] = np.nan, np.nan
-    else:
-        out["joint_margin_oracle"], out["thr_joint"] = joint_margin(y, p, goals)
+    out["joint_margin_oracle"], out["thr_joint"] = (joint_margin(y, p, goals) if test_both
+                                                    else (np.nan, np.nan))
     for key, metric, score in (("auc_rounded", "balanced_accuracy", balanced_accuracy_score),
                                ("f1", "f1", f1_score)):
-        if len(np.unique(y_val)) < 2 or len(np.unique(y)) < 2:
+        if len(np.unique(y_val)) < 2 or not test_both:
             out.update({f"{key}_val_thr": np.nan, f"thr_{key}": np.nan,
                         f"{key}_oracle": np.nan})
             continue

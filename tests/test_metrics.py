@@ -12,7 +12,7 @@ from sklearn.model_selection import GridSearchCV, KFold
 from skorch.helper import SliceDict
 
 from vrufeat.metrics import (TASKS, best_threshold, make_task_scorer, task_average_precision,
-                             track_bootstrap, trajectory_errors)
+                             threshold_metrics, track_bootstrap, trajectory_errors)
 
 
 def test_ap_ignores_unknown_labels():
@@ -298,6 +298,19 @@ def test_best_threshold_matches_a_search_over_every_score(metric, score):
         best = max(score(y, p >= c) for c in np.append(np.unique(p), np.inf))
         assert score(y, p >= t) == pytest.approx(best)
         assert not np.isin(t, p)  # strictly between two scores
+
+
+def test_threshold_metrics_are_the_metrics_of_each_cut():
+    rng = np.random.default_rng(1)
+    y = rng.integers(0, 2, 60)
+    y[:2] = (0, 1)
+    p = np.round(rng.uniform(size=60), 1)  # ties between windows
+    thresholds, metrics = threshold_metrics(y, p)
+    assert np.all(np.diff(thresholds) < 0)
+    for name, score in [("f1", f1_score), ("balanced_accuracy", balanced_accuracy_score),
+                        ("accuracy", accuracy_score)]:
+        expected = [score(y, p >= t) for t in thresholds]
+        np.testing.assert_allclose(metrics[name], expected, err_msg=name)
 
 
 def test_best_threshold_edges_and_bad_input():

@@ -458,6 +458,45 @@ def best_threshold(y_true, proba, metric="balanced_accuracy"):
     """
     if metric not in _LABEL_METRICS:
         raise ValueError(f"metric must be one of {sorted(_LABEL_METRICS)}, got {metric!r}")
+    thresholds, values = threshold_metrics(y_true, proba)
+    value = values[metric]
+    i = len(value) - 1 - int(np.argmax(value[::-1]))  # the lowest of tied thresholds
+    if i == 0:  # nothing positive: just above the highest score
+        return float(np.nextafter(thresholds[1], np.inf))
+    if i == len(value) - 1:  # everything positive: just below the lowest score
+        return float(np.nextafter(thresholds[i], -np.inf))
+    return float((thresholds[i] + thresholds[i + 1]) / 2)
+
+
+def threshold_metrics(y_true, proba):
+    """The label metrics of every decision threshold of binary scores, in one sweep.
+
+    Each cut predicts 1 where ``proba >= threshold``; the metrics follow from
+    the cut's true and false positive rates, so that one pass over the sorted
+    scores gives them all (no refit, no per-threshold loop).
+
+    Parameters
+    ----------
+    y_true : array-like of shape (n,)
+        True labels, 0 or 1; both must occur.
+    proba : array-like of shape (n,)
+        Scores, higher for class 1.
+
+    Returns
+    -------
+    thresholds : ndarray of shape (k,)
+        The cuts, decreasing (``roc_curve``'s, the first above every score).
+    metrics : dict of str to ndarray of shape (k,)
+        ``"balanced_accuracy"``, ``"f1"`` and ``"accuracy"`` at each cut.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from vrufeat.metrics import threshold_metrics
+    >>> thresholds, metrics = threshold_metrics(np.array([0, 1, 1]), np.array([0.2, 0.6, 0.9]))
+    >>> thresholds[1:].tolist(), metrics["f1"][1:].round(3).tolist()
+    ([0.9, 0.6, 0.2], [0.667, 1.0, 0.8])
+    """
     y_true, proba = np.asarray(y_true), np.asarray(proba, dtype=np.float64)
     if y_true.ndim != 1 or proba.shape != y_true.shape:
         raise ValueError(f"y_true and proba must be 1D of one length, got shapes "
@@ -466,21 +505,10 @@ def best_threshold(y_true, proba, metric="balanced_accuracy"):
         raise ValueError(f"y_true must hold both labels 0 and 1, got {np.unique(y_true)[:5]}")
     if not np.isfinite(proba).all():
         raise ValueError("proba must be finite")
-    # roc_curve enumerates every cut (predict 1 where proba >= threshold) with its
-    # true and false positive rates, from which each metric follows.
     fpr, tpr, thresholds = roc_curve(y_true, proba, drop_intermediate=False)
     n_pos = float(y_true.sum())
     n_neg = len(y_true) - n_pos
     tp, fp = tpr * n_pos, fpr * n_neg
-    if metric == "balanced_accuracy":
-        value = (tpr + 1 - fpr) / 2
-    elif metric == "f1":
-        value = 2 * tp / (tp + fp + n_pos)
-    else:
-        value = (tp + n_neg - fp) / len(y_true)
-    i = len(value) - 1 - int(np.argmax(value[::-1]))  # the lowest of tied thresholds
-    if i == 0:  # nothing positive: just above the highest score
-        return float(np.nextafter(thresholds[1], np.inf))
-    if i == len(value) - 1:  # everything positive: just below the lowest score
-        return float(np.nextafter(thresholds[i], -np.inf))
-    return float((thresholds[i] + thresholds[i + 1]) / 2)
+    return thresholds, {"balanced_accuracy": (tpr + 1 - fpr) / 2,
+                        "f1": 2 * tp / (tp + fp + n_pos),
+                        "accuracy": (tp + n_neg - fp) / len(y_true)}
