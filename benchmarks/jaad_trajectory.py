@@ -66,7 +66,11 @@ VRUNET_EPOCHS = 8
 #: context column. Chosen on val (MSE_1.5, one seed, trajectory head alone): 750; every
 #: context column 809, dropout 0.2 764, L2 1e-4 811, lr 3e-3 over 50 epochs 783; the
 #: decoder reading the box's place at every frame (before this setting's change) 806.
-VRUNET_MLP = dict(traj_decoder="mlp", dropout=0.1, traj_l2=0.0, max_epochs=30)
+#: The box encoder reads the place at the last frame only: chosen by the grouped CV over
+#: the train videos (``jaad_trajectory_cv.py``: 842 against 881 with every frame's), which
+#: val's 28 videos could not decide.
+VRUNET_MLP = dict(traj_decoder="mlp", dropout=0.1, traj_l2=0.0, max_epochs=30,
+                  box_place="last")
 #: JAAD's context column of the vehicle's action (``vrufeat.datasets.CONTEXT``).
 EGO_COLUMN = 4
 #: The action heads of the multi-task row (the labels JAAD has for every pedestrian).

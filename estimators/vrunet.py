@@ -172,6 +172,14 @@ class VRUNetEstimator(BaseNetEstimator):
         faster to train on a CPU).
     traj_hidden : int, default=256
         Width of the ``"mlp"`` decoder's layers.
+    box_place : {"every", "last"}, default="every"
+        Frames whose place in the image (the box's centre and size) the box
+        encoder reads: every frame, as in the paper, or the last only (its
+        motion features at every frame either way). Every frame's places
+        generalise worse to unseen videos: on JAAD's trajectory protocol
+        (``"mlp"`` decoder, box + ego action), grouped 5-fold CV over the
+        train videos gave an MSE_1.5 of 842 with the last frame's place and
+        881 with every frame's (``benchmarks/jaad_trajectory_cv.py``).
     dropout : float, default=0.0
         Dropout in the fully connected layers.
     image_size : tuple of int, default=(1920, 1080)
@@ -288,6 +296,7 @@ class VRUNetEstimator(BaseNetEstimator):
         "head_hidden": [Interval(Integral, 1, None, closed="left")],
         "traj_decoder": [StrOptions({"lstm", "mlp"})],
         "traj_hidden": [Interval(Integral, 1, None, closed="left")],
+        "box_place": [StrOptions({"every", "last"})],
         "dropout": [Interval(Real, 0, 1, closed="left")],
         "image_size": [tuple, list],
         "flip": ["boolean"],
@@ -304,7 +313,7 @@ class VRUNetEstimator(BaseNetEstimator):
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), scene_label_map="cityscapes",
                  context_columns=None, context_hidden=64, ego_speed=False, head_hidden=128,
-                 traj_decoder="lstm", traj_hidden=256, dropout=0.0,
+                 traj_decoder="lstm", traj_hidden=256, box_place="every", dropout=0.0,
                  image_size=(1920, 1080), flip=True, flip_average=True,
                  early_stopping=False, validation_fraction=0.1, patience=10,
                  checkpoint_dir=None, inference_dtype="float32", device="cpu",
@@ -336,6 +345,7 @@ class VRUNetEstimator(BaseNetEstimator):
         self.head_hidden = head_hidden
         self.traj_decoder = traj_decoder
         self.traj_hidden = traj_hidden
+        self.box_place = box_place
         self.dropout = dropout
         self.image_size = image_size
         self.flip = flip
@@ -577,7 +587,7 @@ class VRUNetEstimator(BaseNetEstimator):
             scene_fc=tuple(self.scene_fc), context_hidden=self.context_hidden,
             head_hidden=self.head_hidden, traj_decoder=self.traj_decoder,
             traj_hidden=self.traj_hidden, obs_len=self.obs_len_, dropout=self.dropout,
-            flip=self.flip, flip_average=self.flip_average,
+            flip=self.flip, flip_average=self.flip_average, box_place=self.box_place,
             mirror_classes=tuple(tuple(FLIP_ORIENTATION.tolist()) if t == "orientation"
                                  else None for t in self.tasks_))
 

@@ -290,6 +290,7 @@ def test_bad_input_at_predict(fitted, windows):
     ({"tasks": ("gait", "speed")}, "tasks"),
     ({"task_weights": {"occlusion": 1.0}}, "task_weights"),
     ({"scene_size": (10,)}, "scene_size"),
+    ({"box_place": "first"}, "box_place"),
 ])
 def test_bad_parameters(windows, params, match):
     with pytest.raises(ValueError, match=match):
@@ -332,6 +333,37 @@ def test_mlp_decoder_reads_the_box_and_context_windows(modalities):
         VRUNetModule(("box",), traj_decoder="mlp")
     with pytest.raises(ValueError, match="traj_decoder must be"):
         VRUNetModule(("box",), traj_decoder="gru")
+
+
+@pytest.mark.parametrize("decoder", ["lstm", "mlp"])
+def test_box_place_last_hides_the_earlier_places_from_the_box_encoder(decoder):
+    """With box_place="last" no output depends on the places before the last frame; their
+    motion features and the last place still count. The default reads every place."""
+    inputs = {k: v for k, v in _module_inputs().items() if k in ("box", "traj_scale")}
+    moved = {**inputs, "box": inputs["box"].clone()}
+    moved["box"][:, :-1, 8:] += 1.0
+    for place, reads_earlier in (("last", False), ("every", True)):
+        torch.manual_seed(0)
+        net = VRUNetModule(("box",), filters=4, hidden=8, head_hidden=4, horizon=5,
+                           traj_decoder=decoder, traj_hidden=8, obs_len=9,
+                           box_place=place).eval()
+        with torch.no_grad():
+            out, out_moved = net(**inputs), net(**moved)
+            if reads_earlier:
+                assert not torch.equal(out[5], out_moved[5])
+            else:
+                assert all(torch.equal(a, b) for a, b in zip(out, out_moved))
+            for frames, cols in ((slice(None, -1), slice(None, 8)), (-1, slice(8, None))):
+                other = {**inputs, "box": inputs["box"].clone()}
+                other["box"][:, frames, cols] += 1.0
+                assert not torch.equal(net(**other)[5], out[5])
+    with pytest.raises(ValueError, match="box_place must be"):
+        VRUNetModule(("box",), box_place="first")
+
+
+def test_estimator_passes_box_place_to_its_module(windows):
+    est = VRUNetEstimator(modalities=("box",), box_place="last", **TINY)
+    assert est.fit(windows.X, windows.y).net_.module_.box_place == "last"
 
 
 def test_mlp_decoder_learns_the_motion_better_than_constant_velocity():

@@ -193,6 +193,10 @@ class VRUNetModule(nn.Module):
     box_features : int, default=12
         Values per frame of the box input: ``BOX_MOTION`` motion features,
         then the box's place in the image.
+    box_place : {"every", "last"}, default="every"
+        Frames whose place in the image the box encoder reads: every frame
+        (the paper's input), or the last only (the places of the earlier
+        frames zeroed, their motion features kept).
     context_features : int, default=0
         Values per frame of the context input (used when "context" is a
         modality).
@@ -258,7 +262,7 @@ class VRUNetModule(nn.Module):
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), context_hidden=64, head_hidden=128,
                  traj_decoder="lstm", traj_hidden=256, obs_len=None, dropout=0.0,
-                 flip=False, flip_average=False, mirror_classes=None):
+                 flip=False, flip_average=False, mirror_classes=None, box_place="every"):
         super().__init__()
         unknown = set(modalities) - set(MODALITIES)
         if not modalities or unknown:
@@ -267,6 +271,9 @@ class VRUNetModule(nn.Module):
         self.modalities = tuple(m for m in MODALITIES if m in modalities)
         if traj_decoder not in ("lstm", "mlp"):
             raise ValueError(f"traj_decoder must be 'lstm' or 'mlp', got {traj_decoder!r}")
+        if box_place not in ("every", "last"):
+            raise ValueError(f"box_place must be 'every' or 'last', got {box_place!r}")
+        self.box_place = box_place
         # Inputs whose every frame the "mlp" decoder reads.
         self.traj_windows = tuple(m for m in ("box", "context") if m in self.modalities)
         if traj_decoder == "mlp" and self.traj_windows and not obs_len:
@@ -329,6 +336,14 @@ class VRUNetModule(nn.Module):
             else:
                 parts.append(inputs[m].flatten(1))
         return parts
+
+    def _encoder_box(self, box):
+        """The box encoder's input ``(B, T, 1, box_features)``, with ``box_place``'s places."""
+        if self.box_place == "last":
+            place = box[..., BOX_MOTION:]
+            place = torch.cat([torch.zeros_like(place[:, :-1]), place[:, -1:]], dim=1)
+            box = torch.cat([box[..., :BOX_MOTION], place], dim=2)
+        return box.unsqueeze(2)
 
     def _encode_scene(self, scene, scene_id):
         if scene_id is None:
@@ -417,7 +432,7 @@ class VRUNetModule(nn.Module):
             elif m == "context":
                 parts.append(self.encoders["context"](inputs["context"])[1][0][-1])
             elif m == "box":
-                out, box_state = self.encoders["box"](inputs["box"].unsqueeze(2))
+                out, box_state = self.encoders["box"](self._encoder_box(inputs["box"]))
                 parts.append(out)
             else:
                 parts.append(self.encoders["pose"](inputs["pose"])[0])
