@@ -12,7 +12,7 @@ Val and test are not read. Run::
 
     python benchmarks/jaad_trajectory_cv.py [--quick] [--archive PATH] [--n-jobs 2]
 
-(about 40 minutes on 2 cores with ``--n-jobs 2``; ``--quick`` is a smoke run on a
+(about 50 minutes on 2 cores with ``--n-jobs 2``; ``--quick`` is a smoke run on a
 subset that writes nothing).
 """
 
