@@ -4,8 +4,8 @@ JAAD's val split has 28 videos; on it VRUNet's trajectory head (MLP decoder, box
 action) looked as good as ``BoxTrajectoryRegressor`` (val MSE_1.5 750 against 738,
 1.016x), and test then showed a gap of 1.088x (932 against 857). ``GroupKFold(5)`` over
 the 170 train videos (34 videos per held-out fold, about 11,600 windows) holds out five
-times as many videos per estimate. This script scores the configurations of
-``CONFIGS`` that way, each with ``random_state=0`` and the windows of
+times as many videos per estimate. This script scores the dedicated model and
+VRUNet's settings of ``VRUNET_VARIANTS`` that way, each with ``random_state=0`` and the windows of
 ``benchmarks/jaad_trajectory.py`` (train split, stride 2), and prints MSE_1.5 and CF_MSE
 per fold with each configuration's ratio to the dedicated model on the same folds.
 Val and test are not read. Run::
@@ -66,8 +66,8 @@ def _score(estimator, train, test):
     torch.set_num_threads(1)
     start = time.perf_counter()
     estimator.fit(train.X, train.y)
-    errors = trajectory_errors(test.y["trajectory"], estimator.predict_trajectory(test.X))
-    return errors, time.perf_counter() - start
+    fit_s = time.perf_counter() - start
+    return trajectory_errors(test.y["trajectory"], estimator.predict_trajectory(test.X)), fit_s
 
 
 def summarise(scores, names):
@@ -96,14 +96,14 @@ def summarise(scores, names):
     return rows
 
 
-def draw_folds(rows, n_folds):
-    """Figure: MSE_1.5 of each held-out fold, one line per configuration."""
+def draw_folds(rows, n_folds, videos):
+    """Figure: MSE_1.5 of each held-out fold (of about ``videos`` videos), per configuration."""
     def draw(fig):
         ax = fig.subplots()
         for row in rows:
             ax.plot(range(n_folds), [row[f"fold {k}"] for k in range(n_folds)], "o-",
                     label=f"{row['model']} (mean {row['mse_1.5']:.0f})")
-        ax.set(xticks=range(n_folds), xlabel="held-out fold (34 train videos each)",
+        ax.set(xticks=range(n_folds), xlabel=f"held-out fold ({videos} train videos each)",
                ylabel="MSE_1.5 (px²)",
                title="Grouped 5-fold CV over JAAD's train videos")
         ax.grid(True, alpha=0.3)
@@ -163,7 +163,8 @@ def main(argv=None):
           f"(`VRUNET_MLP`) with the change named.\n\n"
           f"{markdown_table(rows, columns, fmt)}\n\n")
     if not args.quick:
-        md += write_figure("jaad_trajectory_cv", "folds", draw_folds(rows, N_FOLDS),
+        videos = len(np.unique(groups)) // N_FOLDS
+        md += write_figure("jaad_trajectory_cv", "folds", draw_folds(rows, N_FOLDS, videos),
                            "MSE_1.5 of each held-out fold of train videos, per configuration",
                            size=(8.0, 4.5))
     print(md)

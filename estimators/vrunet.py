@@ -176,10 +176,11 @@ class VRUNetEstimator(BaseNetEstimator):
         Frames whose place in the image (the box's centre and size) the box
         encoder reads: every frame, as in the paper, or the last only (its
         motion features at every frame either way). Every frame's places
-        generalise worse to unseen videos: on JAAD's trajectory protocol
-        (``"mlp"`` decoder, box + ego action), grouped 5-fold CV over the
+        generalised worse to unseen videos on JAAD's trajectory protocol
+        (``"mlp"`` decoder, box + ego action): grouped 5-fold CV over the
         train videos gave an MSE_1.5 of 842 with the last frame's place and
-        881 with every frame's (``benchmarks/jaad_trajectory_cv.py``).
+        881 with every frame's (``benchmarks/jaad_trajectory_cv.py``, seed 0;
+        seed 1: 845 and 856).
     dropout : float, default=0.0
         Dropout in the fully connected layers.
     image_size : tuple of int, default=(1920, 1080)
