@@ -49,6 +49,12 @@ from vrufeat.windows import SlidingWindow  # noqa: E402
 JAAD = Path(os.environ.get("VRUFEAT_JAAD", Path(__file__).resolve().parents[2] / "shared"
                           / "data" / "JAAD-annotations.tar.xz"))
 TASKS = ("gait", "attention", "distraction", "orientation", "crossing")
+#: Observation lengths (frames) of the table.
+OBS_LENS = (15, 30)
+#: The tasks of the ResNets, which the linear row scores too.
+LINEAR_TASKS = ("gait", "attention", "orientation")
+#: Name of the ResNets' linear baseline row.
+LINEAR_ROW = "Linear on the ResNets' pooled inputs"
 COLUMNS = {t: f"{t}_ap" for t in TASKS}
 #: The paper's table (AP %, DESIGN.md section 5), on its random window split.
 PAPER = [
@@ -310,17 +316,21 @@ def hgb_baseline(split):
     return {"HGB on pooled stats": cells}
 
 
+def linear_model(split, task):
+    """Logistic regression on the pooled, standardised inputs of ``task``'s ResNet."""
+    resnet = gait_model(split) if task == "gait" else attention_model(split)
+    return make_pipeline(resnet[:-1], TemporalPooling(), StandardScaler(),
+                         LogisticRegression(max_iter=1000))
+
+
 def linear_baseline(split):
     """The ResNets' linear baseline: logistic regression on their pooled, standardised inputs."""
     cells = {}
-    for task, model in [("gait", gait_model(split)), ("attention", attention_model(split)),
-                        ("orientation", attention_model(split))]:
-        linear = make_pipeline(model[:-1], TemporalPooling(), StandardScaler(),
-                               LogisticRegression(max_iter=1000))
-        linear = fit_task(linear, split, task)
+    for task in LINEAR_TASKS:
+        linear = fit_task(linear_model(split, task), split, task)
         cells[task] = test_cell(split, task, linear.predict_proba(split.test.X),
                                 f"{feature_inputs(split)} pooled, logistic regression")
-    return {"Linear on the ResNets' pooled inputs": cells}
+    return {LINEAR_ROW: cells}
 
 
 def vrunet(split):
@@ -362,10 +372,10 @@ def vrunet(split):
 
 #: (observation lengths, function returning {row name: {task: Cell}}). One line per model.
 ROWS = [
-    ((15, 30), modular),
-    ((15, 30), modular_oracle),
-    ((15, 30), hgb_baseline),
-    ((15, 30), linear_baseline),
+    (OBS_LENS, modular),
+    (OBS_LENS, modular_oracle),
+    (OBS_LENS, hgb_baseline),
+    (OBS_LENS, linear_baseline),
     ((30,), vrunet),
 ]
 
@@ -389,19 +399,22 @@ def crossing_at_t(windows, tracks):
     return now
 
 
-def splits(settings):
+def datasets(settings):
+    """``(name, train, val, test)`` tracks of each data set; val is VRUNet's early stopping."""
     s = settings
-    jaad_train = load_jaad(JAAD, subset="beh", split="train")
-    jaad_val = load_jaad(JAAD, subset="beh", split="val")
-    jaad_test = load_jaad(JAAD, subset="beh", split="test")
     synthetic = make_pedestrians(s.synthetic_tracks, random_state=0)
     syn_train, syn_test = synthetic.train_test_split(0.3, random_state=0)
     # VRUNet's early stopping on synthetic data: 20 videos of their own (4 held-out train
     # videos made it stop on noise, at epoch ~9).
     syn_val = make_pedestrians(s.synthetic_val_tracks, random_state=1)
-    for data, train, val, test in [("jaad", jaad_train, jaad_val, jaad_test),
-                                   ("synthetic", syn_train, syn_val, syn_test)]:
-        for obs_len in (15, 30):
+    jaad = [load_jaad(JAAD, subset="beh", split=part) for part in ("train", "val", "test")]
+    return [("jaad", *jaad), ("synthetic", syn_train, syn_val, syn_test)]
+
+
+def splits(settings):
+    s = settings
+    for data, train, val, test in datasets(settings):
+        for obs_len in OBS_LENS:
             test_ws = windows(obs_len, s.test_stride).transform(test)
             val_ws = windows(obs_len, s.train_stride).transform(val)
             yield Split(data, obs_len, windows(obs_len, s.train_stride).transform(train),
@@ -460,7 +473,7 @@ def speed(split):
 # -- report -------------------------------------------------------------------
 
 #: Rows whose precision-recall curves are drawn, and their colours.
-CURVE_ROWS = {"Modular": "C0", "VRUNet": "C3", "Linear on the ResNets' pooled inputs": "C2",
+CURVE_ROWS = {"Modular": "C0", "VRUNet": "C3", LINEAR_ROW: "C2",
               "HGB on pooled stats": "C1"}
 
 
@@ -505,14 +518,14 @@ def fmt(cell):
 
 def versus_linear(rows):
     """One sentence: in how many cells the modular ResNets beat their linear baseline."""
-    linear = "Linear on the ResNets' pooled inputs"
     ap = {(r["model"], r["data"], r["obs_len"], t): r[COLUMNS[t]] for r in rows for t in TASKS}
-    cells = [(d, o, t, v, ap[linear, d, o, t]) for (m, d, o, t), v in ap.items()
-             if m == "Modular" and t in ("gait", "attention", "orientation")
-             and ap.get((linear, d, o, t)) is not None]
+    cells = [(d, o, t, v, ap[LINEAR_ROW, d, o, t]) for (m, d, o, t), v in ap.items()
+             if m == "Modular" and t in LINEAR_TASKS
+             and ap.get((LINEAR_ROW, d, o, t)) is not None]
     lost = [f"{d} obs {o} {t}: {m:.3f} vs {lin:.3f}" for d, o, t, m, lin in cells if m <= lin]
     return (f"The ResNets beat the linear row in {len(cells) - len(lost)} of {len(cells)} "
-            f"cells" + (f" (not in {'; '.join(lost)})." if lost else "."))
+            f"cells" + (f" (not in {'; '.join(lost)})." if lost else ".")
+            + " `paper_table_cv.py` compares the two by grouped CV over the train videos.")
 
 
 def report(rows, speed_row, settings, wall, write=True, curves=None):
