@@ -11,11 +11,12 @@ only: on JAAD_all only behaviour pedestrians have attributes, so they would
 reveal the label). ``vrufeat.leakage.check_inputs`` refuses every input that
 leaks the label. Train fits, val selects hyper-parameters, test is scored
 once; decisions at thresholds chosen on val (and, as the bound of any threshold, on test)
-are scored next to each model's own. The figures: test ROC curves and the mean P(crossing)
-by frames to the event. ``--quick`` scores val instead, for development. ``--dataset pie`` runs
-the same models on PIE (``load_pie``, its set split, PIE's overlap 0.6) next to
-PCPA's published PIE figures; without PIE's annotations it says where to put
-them and exits.
+are scored next to each model's own. The cheap models are also scored by grouped CV over
+the train and val videos, so that the goals can be judged on more videos than test's. The
+figures: test ROC curves and the mean P(crossing) by frames to the event. ``--quick``
+scores val instead, for development. ``--dataset pie`` runs the same models on PIE
+(``load_pie``, its set split, PIE's overlap 0.6) next to PCPA's published PIE figures;
+without PIE's annotations it says where to put them and exits.
 
 Usage: python benchmarks/jaad_crossing.py [--archive PATH] [--seeds N] [--quick]
        [--dataset pie [--pie PATH]]
@@ -38,6 +39,7 @@ from sklearn.ensemble import HistGradientBoostingClassifier, VotingClassifier  #
 from sklearn.linear_model import LogisticRegression  # noqa: E402
 from sklearn.metrics import (accuracy_score, balanced_accuracy_score, f1_score,  # noqa: E402
                              precision_score, recall_score, roc_auc_score)
+from sklearn.model_selection import GroupKFold  # noqa: E402
 from sklearn.pipeline import make_pipeline  # noqa: E402
 from sklearn.preprocessing import FunctionTransformer, StandardScaler  # noqa: E402
 
@@ -51,7 +53,7 @@ from vrufeat.metrics import best_threshold, threshold_metrics, track_bootstrap  
 from vrufeat.motion import attribute_columns, motion_features, trend_features  # noqa: E402
 from vrufeat.scene import SceneContextEncoder  # noqa: E402
 from vrufeat.temporal import TemporalPooling  # noqa: E402
-from vrufeat.windows import SlidingWindow  # noqa: E402
+from vrufeat.windows import SlidingWindow, WindowSet  # noqa: E402
 
 NAME = "jaad_crossing"
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "data" / "JAAD-annotations.tar.xz"
@@ -489,6 +491,73 @@ def prepare(splits, subset, regime, quick=False, dataset="jaad"):
     return data
 
 
+#: Models scored by grouped CV over the train + val videos (the cheap ones).
+CV_MODELS = (TREND_GBM, "HGB on box-motion + ego-vehicle features",
+             "logistic regression on box-motion + ego-vehicle features",
+             "soft vote of that logistic regression and HGB")
+CV_FOLDS = 5
+
+
+def grouped_cv(model, data, subset, params, seed=0, n_folds=CV_FOLDS):
+    """Scores of ``model`` by ``GroupKFold`` over the train + val videos (test not read).
+
+    Each fold fits ``model`` with ``params`` on the other videos' windows and
+    scores the held-out windows: AUC, the model's own decision's balanced
+    accuracy and F1, and the subset's joint goal margin at the fold's best
+    threshold (:func:`joint_margin`; chosen on the fold itself, so a bound).
+    Five folds hold out about five times as many videos as val, so that the
+    goals can be judged on more videos than the test split's.
+
+    Returns
+    -------
+    dict
+        ``{metric: per-fold list}`` for ``auc``, ``balanced_acc``, ``f1``,
+        ``joint_margin_oracle``.
+    """
+    (Xtr, wtr), (Xva, wva) = data["train"], data["val"]
+    X = SliceDict(**{k: np.concatenate([Xtr[k], Xva[k]]) for k in Xtr})
+    ws = WindowSet.concat([wtr, wva])
+    y, groups = ws.y["crossing"], np.asarray(ws.groups)
+    out = {k: [] for k in ("auc", "balanced_acc", "f1", "joint_margin_oracle")}
+    for train, test in GroupKFold(n_folds).split(y, groups=groups):
+        est = model.fit(model.build(data["context_names"], seed, params), X[train],
+                        ws[train])
+        p, pred = model.proba(est, X[test]), model.predict(est, X[test])
+        both = len(np.unique(y[test])) == 2
+        out["auc"].append(roc_auc_score(y[test], p) if both else np.nan)
+        out["balanced_acc"].append(balanced_accuracy_score(y[test], pred) if both else np.nan)
+        out["f1"].append(f1_score(y[test], pred, zero_division=0))
+        out["joint_margin_oracle"].append(
+            joint_margin(y[test], p, GOALS_BY[subset])[0] if both else np.nan)
+    return out
+
+
+def cv_rows(splits_by_subset, rows, quick=False, log=print):
+    """:func:`grouped_cv` of the ``CV_MODELS`` in the deployable runs, with val's parameters.
+
+    ``rows`` are :func:`run`'s (for the parameters val chose); one row per model and subset.
+    """
+    out = []
+    for subset in ("all", "beh"):
+        data = prepare(splits_by_subset[subset], subset, "deployable", quick)
+        for model in models(quick):
+            chosen = [r for r in rows if r["model"] == model.name and r["subset"] == subset
+                      and r["regime"] == "deployable"]
+            if model.name not in CV_MODELS or not chosen:
+                continue
+            folds = grouped_cv(model, data, subset, chosen[0]["params"])
+            videos = len(np.unique(np.concatenate([data[sp][1].groups
+                                                   for sp in ("train", "val")])))
+            row = {"model": model.name, "subset": subset, "videos": videos, "folds": folds}
+            for key, values in folds.items():
+                row[key], row[f"{key}_std"] = float(np.nanmean(values)), float(np.nanstd(values))
+            row["folds_reaching_both"] = int(np.sum(np.array(folds["joint_margin_oracle"]) > 0))
+            log(f"  CV JAAD_{subset} {model.name}: AUC {row['auc']:.3f} joint margin "
+                f"{row['joint_margin_oracle']:+.4f}")
+            out.append(row)
+    return out
+
+
 def _every_third_track(ws):
     keys = np.array([f"{v}/{p}" for v, p in zip(ws.meta["video_id"], ws.meta["ped_id"])])
     _, inverse = np.unique(keys, return_inverse=True)
@@ -762,8 +831,30 @@ def _bounds(rows, beh):
         f"positives, so F1 rewards recall more than rounded AUC does.")
 
 
-def report(rows, facts_by_subset, wall_s, seeds, n_boot, published=PUBLISHED):
-    """Write the JSON and the RESULTS.md section."""
+def _cv_section(cv):
+    """The grouped-CV table of :func:`cv_rows`, with what it measures."""
+    if not cv:
+        return ""
+    cols = ["model", "subset", "videos", "auc", "balanced_acc", "f1", "joint_margin_oracle",
+            "folds_reaching_both"]
+    table = [{**{c: r[c] for c in ("model", "subset", "videos", "folds_reaching_both")},
+              **{c: _cell(r, c) for c in cols[3:-1]}} for r in cv]
+    return f"""
+### The goals on more videos: grouped CV over train + val
+
+`GroupKFold({CV_FOLDS})` over the train and val videos of each subset (the test split is not
+read), deployable regime, first seed, the parameters val chose. Per held-out fold: AUC, the
+model's own decision's balanced accuracy (its rounded AUC) and F1, and the joint goal margin
+at the fold's best threshold (a bound, as `joint_margin_oracle` above: negative when no
+threshold reaches both goals); mean ± std over the folds, and the folds where some threshold
+reaches both.
+
+{markdown_table(table, cols)}
+"""
+
+
+def report(rows, facts_by_subset, wall_s, seeds, n_boot, published=PUBLISHED, cv=None):
+    """Write the JSON and the RESULTS.md section (``cv``: :func:`cv_rows`, if run)."""
     cols = ["model", "subset", "regime", "inputs", "acc", "balanced_acc", "auc",
             "auc_rounded", "f1", "precision", "recall"]
     table = [{**{c: r[c] for c in cols[:4]}, **{c: _cell(r, c) for c in cols[4:]}}
@@ -845,7 +936,7 @@ Sampling spread on the test set (std of AUC_rounded and F1 over {n_boot} resampl
 test tracks, first seed), the hyper-parameters val chose, and seeds:
 
 {boot}
-
+{_cv_section(cv)}
 ### Where the models fail (deployable regime, test windows)
 
 Balanced accuracy by time to event (last observed frame 30-45 or 46-60 frames before the
@@ -864,6 +955,7 @@ Sizes of the groups (test windows, tracks, positive windows):
 
 """
     write_results(NAME, {"wall_s": wall_s, "seeds": list(seeds), "rows": _public(rows),
+                         "grouped_cv": cv or [],
                          "published": [dict(zip(("model", "subset", "inputs", "acc",
                                                  "auc_rounded", "f1"), p)) for p in published],
                          "data_facts": facts_by_subset})
@@ -973,10 +1065,11 @@ def main(argv=None):
     n_boot = 20 if args.quick else 200
     with threadpool_limits(limits=1):
         rows = run(splits, seeds=seeds, quick=args.quick, n_boot=n_boot)
+        cv = cv_rows(splits, rows, quick=args.quick)
     wall = time.perf_counter() - start
     print(f"wall {wall:.0f} s")
     if not args.quick:
-        report(rows, data_facts(splits), wall, seeds, n_boot)
+        report(rows, data_facts(splits), wall, seeds, n_boot, cv=cv)
 
 
 if __name__ == "__main__":

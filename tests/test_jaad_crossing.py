@@ -111,3 +111,38 @@ def test_joint_margin_is_the_best_threshold_for_both_goals():
 
     assert margin == pytest.approx(at(thr))
     assert margin == pytest.approx(max(at(t) for t in np.unique(p)))
+
+
+def test_grouped_cv_holds_out_each_train_and_val_video_once(splits, monkeypatch):
+    data = bench.prepare(splits["all"], "all", "deployable", quick=False)
+    model = next(m for m in bench.models(quick=True) if m.name == bench.TREND_GBM)
+    trained_on = []
+    fit = model.fit
+    monkeypatch.setattr(model, "fit", lambda est, X, ws, val=None:
+                        trained_on.append(set(ws.groups)) or fit(est, X, ws, val))
+    with threadpool_limits(limits=1):
+        folds = bench.grouped_cv(model, data, "all", {})
+    assert set(folds) == {"auc", "balanced_acc", "f1", "joint_margin_oracle"}
+    assert all(len(v) == bench.CV_FOLDS for v in folds.values())
+    videos = set(data["train"][1].groups) | set(data["val"][1].groups)
+    held_out = sorted(v for seen in trained_on for v in videos - seen)
+    assert held_out == sorted(videos)  # every video held out once, none trained on then
+    finite = [v for v in folds["joint_margin_oracle"] if np.isfinite(v)]
+    assert finite and all(-1 <= v <= 1 for v in finite)
+
+
+def test_cv_rows_use_the_parameters_val_chose(splits, monkeypatch):
+    name = "HGB on box-motion + ego-vehicle features"
+    rows = [{"model": name, "subset": s, "regime": "deployable",
+             "params": {"max_leaf_nodes": 7}} for s in ("all", "beh")]
+    calls = []
+    monkeypatch.setattr(bench, "grouped_cv", lambda model, data, subset, params:
+                        calls.append((model.name, subset, params))
+                        or {"auc": [0.7, 0.9], "joint_margin_oracle": [-0.1, 0.05]})
+    out = bench.cv_rows(splits, rows, quick=True, log=lambda *a: None)
+    assert calls == [(name, "all", {"max_leaf_nodes": 7}), (name, "beh", {"max_leaf_nodes": 7})]
+    assert [r["subset"] for r in out] == ["all", "beh"]
+    assert out[0]["auc"] == pytest.approx(0.8) and out[0]["folds_reaching_both"] == 1
+    data = bench.prepare(splits["all"], "all", "deployable", quick=True)
+    assert out[0]["videos"] == len(set(data["train"][1].groups) | set(data["val"][1].groups))
+    assert "grouped CV over train + val" in bench._cv_section(out)
