@@ -4,16 +4,17 @@
 joint ``AttentionOrientationClassifier``, their defaults) with logistic regression on
 their pooled, standardised inputs on one test split: JAAD's behaviour test videos, or
 30% of the synthetic videos. A cell there is one draw of test videos and one seed.
-This script scores the same two models, on the same train windows and with the same
-``random_state=0``, by ``GroupKFold(5)`` over the train videos of each data set and
-observation length, and prints the average precision of every held-out fold, the mean
-difference (ResNets minus linear) and the folds where the ResNets are better. Val and
-test are not read. Run::
+This script scores the same two models, on the same train windows, by ``GroupKFold(5)``
+over the train videos of each data set and observation length, the ResNets with
+``random_state`` 0 to ``--seeds - 1`` (the logistic regression is deterministic), and
+prints the mean average precision over the held-out folds, the mean difference (ResNets
+minus linear on the same fold) and the (seed, fold) pairs where the ResNets are better.
+Val and test are not read. Run::
 
-    python benchmarks/paper_table_cv.py [--quick] [--n-jobs 2]
+    python benchmarks/paper_table_cv.py [--quick] [--seeds 2] [--n-jobs 2]
 
-(about 11 minutes on 2 cores with ``--n-jobs 2``; ``--quick`` is a smoke run with
-``paper_table``'s quick settings that writes nothing).
+(about 9 minutes per seed on 2 cores with ``--n-jobs 2``; ``--quick`` is a smoke run
+with ``paper_table``'s quick settings and one seed that writes nothing).
 """
 
 import argparse
@@ -48,9 +49,10 @@ def _fold_split(split, index):
                        split.settings, None)
 
 
-def _score(split, train_idx, test_idx, kind, tasks):
-    """Held-out AP of each of ``tasks`` for the ResNet (``kind`` a ``RESNET_FITS`` key) or
-    the linear model (``kind="linear"``, one task), trained on ``train_idx``."""
+def _score(split, train_idx, test_idx, kind, tasks, seed=0):
+    """Held-out AP of each of ``tasks`` for the ResNet (``kind`` a ``RESNET_FITS`` key;
+    ``random_state=seed``) or the linear model (``kind="linear"``, one task), trained on
+    ``train_idx``."""
     torch.set_num_threads(1)
     fold = _fold_split(split, train_idx)
     held = split.train[test_idx]
@@ -58,28 +60,33 @@ def _score(split, train_idx, test_idx, kind, tasks):
         (task,) = tasks
         model = table.fit_task(table.linear_model(fold, task), fold, task)
         return {task: task_average_precision(task, held.y[task], model.predict_proba(held.X))}
-    factory = table.gait_model if kind == "gait" else table.attention_model
+    model = (table.gait_model if kind == "gait" else table.attention_model)(fold)
+    model[-1].set_params(random_state=seed)
     target = tasks[0] if len(tasks) == 1 else tasks
-    model = table.fit_task(factory(fold), fold, target)
+    model = table.fit_task(model, fold, target)
     return {t: task_average_precision(t, held.y[t], table.predict_task(model, held.X, t))
             for t in tasks}
 
 
 def compare(resnet, linear):
-    """One row: per-fold APs of both models, their means and the paired differences.
+    """One row: the APs of both models, their means and the differences on the same folds.
+
+    ``resnet`` is ``(n_seeds, n_folds)`` (or one seed's ``(n_folds,)``),
+    ``linear`` ``(n_folds,)``: each seed's fold is paired with the linear
+    model's same fold.
 
     Examples
     --------
     >>> from benchmarks.paper_table_cv import compare
-    >>> row = compare([0.5, 0.6, 0.4], [0.45, 0.62, 0.3])
-    >>> round(row["difference"], 3), row["folds_better"], round(row["resnets"], 3)
-    (0.043, 2, 0.5)
+    >>> row = compare([[0.5, 0.6, 0.4], [0.5, 0.7, 0.3]], [0.45, 0.62, 0.3])
+    >>> round(row["difference"], 3), row["pairs_better"], round(row["resnets"], 3)
+    (0.043, 4, 0.5)
     """
-    resnet, linear = np.asarray(resnet, float), np.asarray(linear, float)
+    resnet, linear = np.atleast_2d(np.asarray(resnet, float)), np.asarray(linear, float)
     diff = resnet - linear
     return {"resnets": float(resnet.mean()), "linear": float(linear.mean()),
             "difference": float(diff.mean()), "difference_std": float(diff.std(ddof=1)),
-            "folds_better": int(np.sum(diff > 0)),
+            "pairs_better": int(np.sum(diff > 0)), "pairs": int(diff.size),
             "resnet_folds": resnet.tolist(), "linear_folds": linear.tolist()}
 
 
@@ -100,11 +107,11 @@ def draw_differences(rows):
         ax = fig.subplots()
         star_label = "test split (paper_table.json)"
         for i, row in enumerate(rows):
-            diff = np.subtract(row["resnet_folds"], row["linear_folds"])
+            diff = np.subtract(row["resnet_folds"], row["linear_folds"]).ravel()
             ax.plot(np.full(len(diff), i), diff, "o", color="C0", alpha=0.6,
-                    label="held-out fold" if i == 0 else None)
+                    label="held-out fold and seed" if i == 0 else None)
             ax.plot([i - 0.3, i + 0.3], [diff.mean()] * 2, "-", color="C0", lw=2,
-                    label="mean over folds" if i == 0 else None)
+                    label="mean" if i == 0 else None)
             if row.get("test_difference") is not None:
                 ax.plot(i, row["test_difference"], "*", color="C3", ms=11, label=star_label)
                 star_label = None  # one legend entry
@@ -122,10 +129,12 @@ def draw_differences(rows):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smoke run that writes nothing")
+    parser.add_argument("--seeds", type=int, default=2, help="seeds of the ResNets")
     parser.add_argument("--n-jobs", type=int, default=2, help="parallel fits")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     settings = table.QUICK if args.quick else table.Settings()
+    seeds = range(1 if args.quick else args.seeds)
     splits = []
     for data, train, _, _ in table.datasets(settings):
         for obs_len in table.OBS_LENS:
@@ -136,60 +145,63 @@ def main(argv=None):
     for s, split in enumerate(splits):
         groups = np.asarray(split.train.groups)
         for k, (tr, te) in enumerate(GroupKFold(N_FOLDS).split(groups, groups=groups)):
-            jobs += [(s, k, tr, te, kind, tasks) for kind, tasks in RESNET_FITS.items()]
-            jobs += [(s, k, tr, te, "linear", (t,)) for t in table.LINEAR_TASKS]
+            jobs += [(s, k, tr, te, kind, tasks, seed) for kind, tasks in RESNET_FITS.items()
+                     for seed in seeds]
+            jobs += [(s, k, tr, te, "linear", (t,), 0) for t in table.LINEAR_TASKS]
         print(f"{split.data} obs {split.obs_len}: {len(split.train)} train windows of "
               f"{len(np.unique(groups))} videos", flush=True)
     jobs.sort(key=lambda job: job[4] == "linear")  # the networks first: the longest fits
-    scores = Parallel(n_jobs=args.n_jobs)(
-        delayed(_score)(splits[s], tr, te, kind, tasks) for s, _, tr, te, kind, tasks in jobs)
+    scores = Parallel(n_jobs=args.n_jobs)(delayed(_score)(splits[s], tr, te, kind, tasks, seed)
+                                          for s, _, tr, te, kind, tasks, seed in jobs)
     ap = {}
-    for (s, k, _, _, kind, _), result in zip(jobs, scores):
+    for (s, k, _, _, kind, _, seed), result in zip(jobs, scores):
         for task, value in result.items():
-            ap[s, task, "linear" if kind == "linear" else "resnets", k] = value
+            ap[s, task, "linear" if kind == "linear" else seed, k] = value
     test = recorded_test_cells()
     rows = []
     for s, split in enumerate(splits):
         for task in table.LINEAR_TASKS:
-            folds = {m: [ap[s, task, m, k] for k in range(N_FOLDS)]
-                     for m in ("resnets", "linear")}
-            if any(np.isnan(v) for v in folds["resnets"] + folds["linear"]):
+            resnet = [[ap[s, task, seed, k] for k in range(N_FOLDS)] for seed in seeds]
+            linear = [ap[s, task, "linear", k] for k in range(N_FOLDS)]
+            if np.isnan(resnet).any() or np.isnan(linear).any():
                 continue  # a fold without positives of a class (quick runs)
             resnet_test, linear_test = test.get((split.data, split.obs_len, task), (None,) * 2)
             rows.append({"data": split.data, "obs": split.obs_len, "task": task,
-                         **compare(folds["resnets"], folds["linear"]),
+                         **compare(resnet, linear),
                          "test_resnets": resnet_test, "test_linear": linear_test,
                          "test_difference": None if None in (resnet_test, linear_test)
                          else resnet_test - linear_test})
     wall = time.perf_counter() - start
     columns = ["data", "obs", "task", "resnets", "linear", "difference", "difference_std",
-               "folds_better", "test_resnets", "test_linear"]
-    fmt = {c: "{:.3f}" for c in columns[3:] if c != "folds_better"}
+               "pairs_better", "test_resnets", "test_linear"]
+    fmt = {c: "{:.3f}" for c in columns[3:] if c != "pairs_better"}
     won = sum(r["difference"] > 0 for r in rows)
     md = (f"Train windows of `paper_table.py` (stride {settings.train_stride}; JAAD: the "
           f"behaviour pedestrians of the train split; synthetic: the train 70% of "
           f"`make_pedestrians({settings.synthetic_tracks}, random_state=0)`), "
-          f"`GroupKFold({N_FOLDS})` by video, `random_state=0`; val and test not read. AP of "
-          f"each held-out fold (ORNT: one-vs-rest AP averaged over the four classes); "
+          f"`GroupKFold({N_FOLDS})` by video, the ResNets with `random_state` "
+          f"{', '.join(map(str, seeds))}; val and test not read. Mean AP over the held-out "
+          f"folds (ORNT: one-vs-rest AP averaged over the four classes) and seeds; "
           f"`resnets`: the estimators' defaults as in `paper_table.py`'s Modular row "
           f"(attention and orientation one joint model); `linear`: its linear row, one "
-          f"logistic regression per task; `difference`: the mean over the folds of ResNets "
-          f"minus linear on the same fold, `difference_std` its standard deviation over the "
-          f"folds, `folds_better` the folds (of {N_FOLDS}) where the ResNets score higher. "
+          f"logistic regression per task (deterministic); `difference`: the mean over the "
+          f"{len(seeds) * N_FOLDS} (seed, fold) pairs of ResNets minus linear on the same "
+          f"fold, `difference_std` its standard deviation over the pairs, `pairs_better` the "
+          f"pairs where the ResNets score higher. "
           f"`test_*`: the Modular and linear cells of the recorded `paper_table.json` (one "
-          f"test split), for comparison. The ResNets' mean over the folds is higher in "
+          f"test split, seed 0), for comparison. The ResNets' mean is higher in "
           f"{won} of {len(rows)} cells.\n\n{markdown_table(rows, columns, fmt)}\n\n")
     if not args.quick:
         md += write_figure("paper_table_cv", "differences", draw_differences(rows),
                            "AP of the ResNets minus the linear model's on each held-out fold "
-                           "of train videos (dots), their mean (bar) and the recorded test "
-                           "split's (star), per cell", size=(9.0, 4.5))
+                           "of train videos and seed (dots), their mean (bar) and the recorded "
+                           "test split's (star), per cell", size=(9.0, 4.5))
     print(md)
     if args.quick:
         return
     write_results("paper_table_cv", {"protocol": f"GroupKFold({N_FOLDS}) by video over the "
                                                  "train windows of paper_table.py",
-                                     "rows": rows, "wall_s": wall})
+                                     "seeds": list(seeds), "rows": rows, "wall_s": wall})
     write_section("paper_table_cv", md, wall)
 
 

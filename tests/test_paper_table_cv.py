@@ -13,17 +13,19 @@ from benchmarks import paper_table_cv as bench  # noqa: E402
 from vrufeat.datasets import make_pedestrians  # noqa: E402
 
 
-def test_compare_pairs_each_fold_of_the_resnets_with_the_linear_models_same_fold():
+def test_compare_pairs_each_seeds_fold_with_the_linear_models_same_fold():
     rng = np.random.default_rng(0)
-    resnet, linear = rng.uniform(0.3, 0.9, 5), rng.uniform(0.3, 0.9, 5)
+    resnet, linear = rng.uniform(0.3, 0.9, (2, 5)), rng.uniform(0.3, 0.9, 5)
     row = bench.compare(resnet, linear)
-    diff = resnet - linear
+    diff = resnet - linear[None]
     np.testing.assert_allclose([row["resnets"], row["linear"], row["difference"],
                                 row["difference_std"]],
                                [resnet.mean(), linear.mean(), diff.mean(), diff.std(ddof=1)])
-    assert row["folds_better"] == int(np.sum(diff > 0))
-    assert bench.compare([0.5, 0.5], [0.5, 0.4])["folds_better"] == 1  # a tie is not better
+    assert row["pairs_better"] == int(np.sum(diff > 0)) and row["pairs"] == 10
     np.testing.assert_allclose(row["resnet_folds"], resnet)
+    one_seed = bench.compare(resnet[0], linear)  # 1D: one seed
+    assert one_seed["pairs"] == 5 and one_seed["difference"] == pytest.approx(diff[0].mean())
+    assert bench.compare([0.5, 0.5], [0.5, 0.4])["pairs_better"] == 1  # a tie is not better
 
 
 def test_recorded_test_cells_pair_the_modular_and_linear_rows(tmp_path, monkeypatch):
@@ -61,7 +63,7 @@ def test_score_trains_on_the_fold_and_scores_the_held_out_videos(synthetic_split
     seen = []
     fit_task = table.fit_task
     monkeypatch.setattr(table, "fit_task", lambda m, s, t: seen.append(s) or fit_task(m, s, t))
-    result = bench._score(synthetic_split, train_idx, test_idx, kind, tasks)
+    result = bench._score(synthetic_split, train_idx, test_idx, kind, tasks, seed=1)
     assert set(result) == set(tasks)
     assert all(0 <= v <= 1 for v in result.values())
     (fold,) = seen
@@ -69,9 +71,18 @@ def test_score_trains_on_the_fold_and_scores_the_held_out_videos(synthetic_split
     assert groups[0] not in set(np.asarray(fold.train.groups))
 
 
+def test_score_seeds_the_resnets(synthetic_split):
+    groups = np.asarray(synthetic_split.train.groups)
+    held_out = groups == groups[0]
+    args = (synthetic_split, np.flatnonzero(~held_out), np.flatnonzero(held_out), "gait",
+            ("gait",))
+    assert bench._score(*args, seed=0) == bench._score(*args, seed=0)
+    assert bench._score(*args, seed=0) != bench._score(*args, seed=1)
+
+
 def test_figure_draws_every_cell_and_one_legend_entry_per_kind():
     figure = pytest.importorskip("matplotlib.figure")
-    rows = [{"data": d, "obs": 15, "task": "gait", "resnet_folds": [0.5, 0.6],
+    rows = [{"data": d, "obs": 15, "task": "gait", "resnet_folds": [[0.5, 0.6], [0.4, 0.7]],
              "linear_folds": [0.4, 0.6], "test_difference": t}
             for d, t in (("jaad", None), ("synthetic", 0.02), ("synthetic", -0.01))]
     fig = figure.Figure()
@@ -80,4 +91,5 @@ def test_figure_draws_every_cell_and_one_legend_entry_per_kind():
     ticks = [t.get_text() for t in ax.get_xticklabels()]
     assert ticks == ["JAAD 15\nGAIT", "synth. 15\nGAIT", "synth. 15\nGAIT"]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels == ["held-out fold", "mean over folds", "test split (paper_table.json)"]
+    assert labels == ["held-out fold and seed", "mean", "test split (paper_table.json)"]
+    assert len(ax.lines[0].get_ydata()) == 4  # every (seed, fold) pair
