@@ -498,8 +498,15 @@ CV_MODELS = (TREND_GBM, "HGB on box-motion + ego-vehicle features",
 CV_FOLDS = 5
 
 
-def grouped_cv(model, data, subset, params, seed=0, n_folds=CV_FOLDS):
-    """Scores of ``model`` by ``GroupKFold`` over the train + val videos (test not read).
+def train_and_val(data):
+    """The train and val windows of :func:`prepare`'s ``data`` in one ``(X, WindowSet)``."""
+    (Xtr, wtr), (Xva, wva) = data["train"], data["val"]
+    return (SliceDict(**{k: np.concatenate([Xtr[k], Xva[k]]) for k in Xtr}),
+            WindowSet.concat([wtr, wva]))
+
+
+def grouped_cv(model, X, ws, context_names, subset, params, seed=0, n_folds=CV_FOLDS):
+    """Scores of ``model`` by ``GroupKFold`` over the videos of ``ws`` (:func:`train_and_val`).
 
     Each fold fits ``model`` with ``params`` on the other videos' windows and
     scores the held-out windows: AUC, the model's own decision's balanced
@@ -514,14 +521,10 @@ def grouped_cv(model, data, subset, params, seed=0, n_folds=CV_FOLDS):
         ``{metric: per-fold list}`` for ``auc``, ``balanced_acc``, ``f1``,
         ``joint_margin_oracle``.
     """
-    (Xtr, wtr), (Xva, wva) = data["train"], data["val"]
-    X = SliceDict(**{k: np.concatenate([Xtr[k], Xva[k]]) for k in Xtr})
-    ws = WindowSet.concat([wtr, wva])
     y, groups = ws.y["crossing"], np.asarray(ws.groups)
     out = {k: [] for k in ("auc", "balanced_acc", "f1", "joint_margin_oracle")}
     for train, test in GroupKFold(n_folds).split(y, groups=groups):
-        est = model.fit(model.build(data["context_names"], seed, params), X[train],
-                        ws[train])
+        est = model.fit(model.build(context_names, seed, params), X[train], ws[train])
         p, pred = model.proba(est, X[test]), model.predict(est, X[test])
         both = len(np.unique(y[test])) == 2
         out["auc"].append(roc_auc_score(y[test], p) if both else np.nan)
@@ -540,14 +543,15 @@ def cv_rows(splits_by_subset, rows, quick=False, log=print):
     out = []
     for subset in ("all", "beh"):
         data = prepare(splits_by_subset[subset], subset, "deployable", quick)
+        X, ws = train_and_val(data)
+        videos = len(np.unique(ws.groups))
         for model in models(quick):
             chosen = [r for r in rows if r["model"] == model.name and r["subset"] == subset
                       and r["regime"] == "deployable"]
             if model.name not in CV_MODELS or not chosen:
                 continue
-            folds = grouped_cv(model, data, subset, chosen[0]["params"])
-            videos = len(np.unique(np.concatenate([data[sp][1].groups
-                                                   for sp in ("train", "val")])))
+            folds = grouped_cv(model, X, ws, data["context_names"], subset,
+                               chosen[0]["params"])
             row = {"model": model.name, "subset": subset, "videos": videos, "folds": folds}
             for key, values in folds.items():
                 row[key], row[f"{key}_std"] = float(np.nanmean(values)), float(np.nanstd(values))

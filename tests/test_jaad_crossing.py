@@ -121,7 +121,8 @@ def test_grouped_cv_holds_out_each_train_and_val_video_once(splits, monkeypatch)
     monkeypatch.setattr(model, "fit", lambda est, X, ws, val=None:
                         trained_on.append(set(ws.groups)) or fit(est, X, ws, val))
     with threadpool_limits(limits=1):
-        folds = bench.grouped_cv(model, data, "all", {})
+        folds = bench.grouped_cv(model, *bench.train_and_val(data), data["context_names"],
+                                 "all", {})
     assert set(folds) == {"auc", "balanced_acc", "f1", "joint_margin_oracle"}
     assert all(len(v) == bench.CV_FOLDS for v in folds.values())
     videos = set(data["train"][1].groups) | set(data["val"][1].groups)
@@ -136,7 +137,7 @@ def test_cv_rows_use_the_parameters_val_chose(splits, monkeypatch):
     rows = [{"model": name, "subset": s, "regime": "deployable",
              "params": {"max_leaf_nodes": 7}} for s in ("all", "beh")]
     calls = []
-    monkeypatch.setattr(bench, "grouped_cv", lambda model, data, subset, params:
+    monkeypatch.setattr(bench, "grouped_cv", lambda model, X, ws, names, subset, params:
                         calls.append((model.name, subset, params))
                         or {"auc": [0.7, 0.9], "joint_margin_oracle": [-0.1, 0.05]})
     out = bench.cv_rows(splits, rows, quick=True, log=lambda *a: None)
