@@ -1,12 +1,15 @@
 """Gait average precision against the number of training videos: ResNets, linear, boosting.
 
 The paper table's gait models learn from 35 synthetic videos; on them, under grouped
-cross-validation (``paper_table_cv.py``), the default ``GaitClassifier`` ties logistic
-regression on the pooled leg geometry. This asks whether that is a small-data effect.
+cross-validation (``paper_table_cv.py``), the default ``GaitClassifier`` tied logistic
+regression on the pooled leg geometry. This asks whether that is a small-data effect,
+and what learning from both legs' order (``mirror=LegGeometry.LEG_SWAP``) adds.
 All models read the same input, the paper's leg geometry (``LegGeometry`` then
 ``TemporalImputer``), as in ``paper_table.py``:
 
 - ``resnets``: ``GaitClassifier`` with its defaults, ``random_state`` 0 and 1;
+- ``resnets + leg swap``: the same, also trained on every window with the right and
+  left leg exchanged (the paper table's gait model on pose);
 - ``linear``: the paper table's linear row (logistic regression on the standardised
   ``TemporalPooling`` statistics);
 - ``boosting``: ``HistGradientBoostingClassifier`` on the same statistics.
@@ -20,7 +23,7 @@ gait would reach on the noisy labels. Run::
 
     python benchmarks/gait_learning_curve.py [--quick] [--n-jobs 2]
 
-(about 10 minutes on 2 cores; ``--quick`` is a smoke run on a few videos with
+(about 20 minutes on 2 cores; ``--quick`` is a smoke run on a few videos with
 ``paper_table``'s quick settings that writes nothing).
 """
 
@@ -43,14 +46,19 @@ from benchmarks._report import (markdown_table, write_figure, write_results,  # 
                                 write_section)
 from vrufeat.datasets import make_pedestrians  # noqa: E402
 from vrufeat.metrics import task_average_precision  # noqa: E402
+from vrufeat.pose import LegGeometry  # noqa: E402
 from vrufeat.temporal import TemporalPooling  # noqa: E402
 
 TRAIN_TRACKS, TEST_TRACKS = 800, 300
 #: Training videos of each point of the curve; None is all of them.
 VIDEOS = (35, 70, 140, None)
 SEEDS = (0, 1)
-MODELS = ("resnets", "linear", "boosting")
-COLORS = {"resnets": "C0", "linear": "C2", "boosting": "C1"}
+SWAP = "resnets + leg swap"
+RESNETS = ("resnets", SWAP)
+MODELS = (*RESNETS, "linear", "boosting")
+COLORS = {"resnets": "C0", SWAP: "C4", "linear": "C2", "boosting": "C1"}
+#: The differences the text reports: first minus second.
+PAIRS = (("resnets", "linear"), (SWAP, "linear"), (SWAP, "resnets"), ("boosting", SWAP))
 COLUMNS = ["obs", "videos", "windows", "model", "ap", "oracle"]
 
 
@@ -103,7 +111,8 @@ def model(kind, split, seed=0):
     if kind == "boosting":
         return make_pipeline(resnet[:-1], TemporalPooling(),
                              HistGradientBoostingClassifier(random_state=0))
-    resnet[-1].set_params(random_state=seed)
+    resnet[-1].set_params(random_state=seed, mirror=LegGeometry.LEG_SWAP if kind == SWAP
+                          else None)
     return resnet
 
 
@@ -127,9 +136,9 @@ def curve(settings, train_tracks, test_tracks, clean_test_tracks, videos, seeds,
             split = table.Split("synthetic", obs, train, test, None, None, settings, None)
             n_videos = len(np.unique(np.asarray(train.groups)))
             for kind in MODELS:
-                for seed in (seeds if kind == "resnets" else (0,)):
+                for seed in (seeds if kind in RESNETS else (0,)):
                     jobs.append(((obs, n_videos, len(train), kind, seed), split, test))
-    jobs.sort(key=lambda job: (job[0][3] != "resnets", -job[0][2]))  # the longest fits first
+    jobs.sort(key=lambda job: (job[0][3] != SWAP, job[0][3] not in RESNETS, -job[0][2]))
     aps = Parallel(n_jobs=n_jobs)(delayed(_score)(split, key[3], key[4], test)
                                   for key, split, test in jobs)
     by_point = {}
@@ -142,17 +151,15 @@ def curve(settings, train_tracks, test_tracks, clean_test_tracks, videos, seeds,
 
 
 def differences(rows):
-    """One sentence per observation length: ResNets minus linear, boosting minus ResNets."""
+    """One sentence per observation length: the AP differences of ``PAIRS`` at each size."""
     ap = {(r["obs"], r["videos"], r["model"]): r["ap"] for r in rows}
     parts = []
     for obs in sorted({r["obs"] for r in rows}):
         sizes = sorted({r["videos"] for r in rows if r["obs"] == obs})
-        vs_linear = ", ".join(f"{ap[obs, n, 'resnets'] - ap[obs, n, 'linear']:+.3f}"
-                              for n in sizes)
-        vs_boosting = ", ".join(f"{ap[obs, n, 'boosting'] - ap[obs, n, 'resnets']:+.3f}"
-                                for n in sizes)
-        parts.append(f"Obs {obs}, at {', '.join(map(str, sizes))} videos: ResNets minus "
-                     f"linear {vs_linear}; boosting minus ResNets {vs_boosting}.")
+        pairs = "; ".join(
+            f"{a} minus {b} " + ", ".join(f"{ap[obs, n, a] - ap[obs, n, b]:+.3f}" for n in sizes)
+            for a, b in PAIRS)
+        parts.append(f"Obs {obs}, at {', '.join(map(str, sizes))} videos: {pairs}.")
     return " ".join(parts)
 
 
@@ -165,7 +172,7 @@ def draw_curve(rows, oracles):
                 pts = [r for r in rows if r["obs"] == obs and r["model"] == kind]
                 x = [r["videos"] for r in pts]
                 ax.plot(x, [r["ap"] for r in pts], "o-", color=COLORS[kind], label=kind)
-                if kind == "resnets":
+                if kind in RESNETS:
                     for r in pts:
                         ax.plot([r["videos"]] * len(r["ap_per_seed"]), r["ap_per_seed"], ".",
                                 color=COLORS[kind], alpha=0.5)
@@ -203,7 +210,9 @@ def main(argv=None):
           f"{settings.train_stride}; test: `make_pedestrians({n_test}, random_state=8)`, "
           f"stride {settings.test_stride} (independent videos). Input of every model: "
           f"`LegGeometry` + `TemporalImputer`. `resnets`: `GaitClassifier` defaults, mean AP "
-          f"over `random_state` {', '.join(map(str, seeds))}; `linear`: logistic regression "
+          f"over `random_state` {', '.join(map(str, seeds))}; `{SWAP}`: the same, also "
+          f"trained on every window with the legs exchanged (`mirror=LegGeometry.LEG_SWAP`, the "
+          f"paper table's gait model); `linear`: logistic regression "
           f"on the standardised `TemporalPooling` statistics (the paper table's linear row); "
           f"`boosting`: `HistGradientBoostingClassifier(random_state=0)` on the same "
           f"statistics. `oracle`: the AP of the test labels before label noise used as the "

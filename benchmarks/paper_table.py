@@ -138,9 +138,11 @@ def scene(split):
 
 
 def gait_model(split):
-    features = (make_pipeline(LegGeometry(), TemporalImputer()) if split.has_pose
-                else BoxFeatures())
-    return make_pipeline(features, GaitClassifier(**net_params(split)))
+    """Leg geometry and ``GaitClassifier`` learning from both legs' order, or box features."""
+    if split.has_pose:
+        return make_pipeline(LegGeometry(), TemporalImputer(),
+                             GaitClassifier(**net_params(split), mirror=LegGeometry.LEG_SWAP))
+    return make_pipeline(BoxFeatures(), GaitClassifier(**net_params(split)))
 
 
 def attention_model(split):
@@ -238,7 +240,8 @@ def modular(split):
     X = split.test.X
     gait = fit_task(gait_model(split), split, "gait")
     cells["gait"] = test_cell(split, "gait", predict_task(gait, X, "gait"),
-                              f"{feature_inputs(split)}, ResNet-10")
+                              f"{feature_inputs(split)}, ResNet-10"
+                              + (", legs also swapped" if split.has_pose else ""))
     att = fit_task(attention_model(split), split, ("attention", "orientation"))
     for task in ("attention", "orientation"):
         cells[task] = test_cell(split, task, predict_task(att, X, task),
@@ -553,7 +556,9 @@ def report(rows, speed_row, settings, wall, write=True, curves=None):
         f"lr {rn['lr']}, {rn['max_epochs']} epochs, no early stopping) instead of the paper's "
         f"width 64, 100-150 epochs at lr 1e-4; by default each model is an ensemble of "
         f"{rn['n_members']} such networks and the logistic regression on their pooled inputs "
-        f"(probability weight {rn['linear_weight']}). {versus_linear(rows)} VRUNet: filters "
+        f"(probability weight {rn['linear_weight']}); on pose, the gait model also learns "
+        f"from every window with the right and left leg exchanged "
+        f"(`mirror=LegGeometry.LEG_SWAP`). {versus_linear(rows)} VRUNet: filters "
         f"and hidden units {2 * s.width}, Adam lr {s.lr}, at most {s.vrunet_max_epochs} "
         f"epochs with early "
         f"stopping (patience {s.vrunet_patience}, best weights) on JAAD's val split, on "

@@ -40,7 +40,8 @@ class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
     pose (seeds 3-5) it beat the linear model in 8 of 9 task cells, where one
     network beat it in 2. ``n_members=1, linear_weight=0`` is one network
     (about half the training time). Tune ``width`` and ``max_epochs`` (or
-    use ``early_stopping`` with ``groups``) on your data.
+    use ``early_stopping`` with ``groups``) on your data; on leg geometry,
+    ``mirror=LegGeometry.LEG_SWAP`` also learns from the legs exchanged.
 
     Parameters
     ----------
@@ -77,6 +78,16 @@ class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
         Weight of the ensemble's linear member, logistic regression (L2,
         ``C=1``) on the standardised statistics of ``input_stats``; 0 leaves
         it out. Needs ``input_stats``.
+    mirror : sequence of int or None, default=None
+        A permutation of the per-frame features that keeps every window's
+        label, such as ``vrufeat.pose.LegGeometry.LEG_SWAP`` (the right and
+        left leg exchanged). Training then also sees each window with its
+        features so permuted (twice the windows per epoch, each copy in the
+        same early-stopping group as its window); prediction is unchanged. On
+        synthetic pose it raised the default ensemble's gait AP on
+        independent videos by .002-.015 at 35 to 267 training videos, and
+        by that the margin over the linear baseline to .002-.023
+        (``benchmarks/gait_learning_curve.py``).
     device : str, default="cpu"
         Torch device.
     random_state : int, RandomState instance or None, default=None
@@ -111,6 +122,20 @@ class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
     >>> clf = GaitClassifier(max_epochs=5, width=8, lr=1e-2, random_state=0).fit(X, y)
     >>> clf.predict_proba(X[:2]).shape
     (2, 2)
+
+    On the paper's leg geometry, also learn from the mirrored legs:
+
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from vrufeat.datasets import make_pedestrians
+    >>> from vrufeat.pose import LegGeometry
+    >>> from vrufeat.temporal import TemporalImputer
+    >>> from vrufeat.windows import SlidingWindow
+    >>> ws = SlidingWindow(obs_len=15, horizon=0, stride=5).transform(
+    ...     make_pedestrians(6, random_state=0))
+    >>> model = make_pipeline(LegGeometry(), TemporalImputer(), GaitClassifier(
+    ...     max_epochs=1, width=4, mirror=LegGeometry.LEG_SWAP, random_state=0))
+    >>> model.fit(ws.X, ws.y["gait"]).predict(ws.X[:3]).shape
+    (3,)
     """
 
     _parameter_constraints = {
@@ -121,12 +146,13 @@ class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
         "input_stats": ["boolean"],
         "n_members": [Interval(Integral, 1, None, closed="left")],
         "linear_weight": [Interval(Real, 0, 1, closed="left")],
+        "mirror": ["array-like", None],
     }
 
     def __init__(self, lr=1e-3, batch_size=32, max_epochs=15, class_weight=None,
                  early_stopping=False, validation_fraction=0.1, patience=10, width=16,
                  dropout=0.0, input_stats=True, n_members=3,
-                 linear_weight=0.5, device="cpu", random_state=None, verbose=0):
+                 linear_weight=0.5, mirror=None, device="cpu", random_state=None, verbose=0):
         self.lr = lr
         self.batch_size = batch_size
         self.max_epochs = max_epochs
@@ -139,6 +165,7 @@ class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
         self.input_stats = input_stats
         self.n_members = n_members
         self.linear_weight = linear_weight
+        self.mirror = mirror
         self.device = device
         self.random_state = random_state
         self.verbose = verbose
@@ -178,7 +205,24 @@ class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
         check_consistent_length(X, y)
         classes, codes = self._encode_targets(y[:, None], allow_unknown=False)
         self.classes_ = classes[0]
-        return self._fit_net(X, codes[:, 0], groups, self._validation_set(X_val, y_val))
+        valid = self._validation_set(X_val, y_val)
+        codes = codes[:, 0]
+        if self.mirror is not None:
+            order = self._check_mirror(X.shape[2])
+            if groups is None:
+                groups = np.arange(len(X))
+            X = np.concatenate([X, X[..., order]])
+            codes, groups = np.r_[codes, codes], np.r_[groups, groups]
+        return self._fit_net(X, codes, groups, valid)
+
+    def _check_mirror(self, n_features):
+        """``mirror`` as an index array, checked to be a permutation of the features."""
+        order = np.asarray(self.mirror)
+        if (order.ndim != 1 or not np.issubdtype(order.dtype, np.integer)
+                or not np.array_equal(np.sort(order), np.arange(n_features))):
+            raise ValueError(f"mirror must be a permutation of the {n_features} per-frame "
+                             f"feature indices 0..{n_features - 1}, got {self.mirror!r}")
+        return order
 
     def _validation_set(self, X_val, y_val):
         """``(X_val, y_val)`` validated and encoded like the training windows, or None."""

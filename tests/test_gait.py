@@ -110,6 +110,33 @@ def test_early_stopping_on_groups_or_an_explicit_validation_set(data):
         GaitClassifier(**params).fit(X, y, X_val=X)
 
 
+def test_mirror_trains_on_each_window_and_its_permuted_copy_in_one_group(data):
+    X, y, groups = data
+    params = {**FAST, "max_epochs": 2, "early_stopping": True, "patience": 5}
+    order = [1, 0, 2, 3, 4, 5]
+    X_before = X.copy()
+    mirrored = GaitClassifier(**params, mirror=order).fit(X, y, groups=groups)
+    assert np.array_equal(X, X_before)
+    doubled = GaitClassifier(**params).fit(np.concatenate([X, X[..., order]]), np.r_[y, y],
+                                           groups=np.r_[groups, groups])
+    assert _windows_seen(mirrored, "valid") == 40 and _windows_seen(mirrored, "train") == 280
+    np.testing.assert_array_equal(mirrored.predict_proba(X), doubled.predict_proba(X))
+    assert not np.allclose(mirrored.predict_proba(X),
+                           GaitClassifier(**params).fit(X, y, groups=groups).predict_proba(X))
+    # Without groups every window is its own group, its copy beside it.
+    alone = GaitClassifier(**params, mirror=order).fit(X, y)
+    assert _windows_seen(alone, "valid") == 32 and _windows_seen(alone, "train") == 288
+    assert mirrored.n_features_in_ == 15 and mirrored.input_shape_ == (15, 6)
+
+
+@pytest.mark.parametrize("mirror", [[0, 1, 2, 3, 4], [0, 0, 1, 2, 3, 4], [0.0, 1, 2, 3, 4, 5],
+                                    [[0, 1, 2, 3, 4, 5]]])
+def test_mirror_must_permute_the_features(data, mirror):
+    X, y, _ = data
+    with pytest.raises(ValueError, match="mirror must be a permutation of the 6 per-frame"):
+        GaitClassifier(**FAST, mirror=mirror).fit(X, y)
+
+
 def test_early_stopping_restores_best_weights(data):
     X, y, _ = data
     clf = GaitClassifier(**{**FAST, "max_epochs": 40, "lr": 5e-2}, early_stopping=True,

@@ -12,6 +12,7 @@ from benchmarks import gait_learning_curve as bench  # noqa: E402
 from benchmarks import paper_table as table  # noqa: E402
 from estimators import GaitClassifier  # noqa: E402
 from vrufeat.datasets import make_pedestrians  # noqa: E402
+from vrufeat.pose import LegGeometry  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -45,10 +46,14 @@ def test_models_share_the_resnets_input(windows):
     split = table.Split("synthetic", 15, windows, None, None, None, table.QUICK, None)
     resnet = bench.model("resnets", split, seed=3)
     assert isinstance(resnet[-1], GaitClassifier) and resnet[-1].random_state == 3
+    assert resnet[-1].mirror is None
+    swapped = bench.model(bench.SWAP, split, seed=3)[-1]
+    assert swapped.mirror == LegGeometry.LEG_SWAP and swapped.random_state == 3
     boosting = bench.model("boosting", split)
     assert isinstance(boosting[-1], HistGradientBoostingClassifier)
-    features = [type(s).__name__ for s in resnet[0].named_steps.values()]
-    assert [type(s).__name__ for s in boosting[0][0].named_steps.values()] == features
+    features = [type(s).__name__ for s in resnet[:-1].named_steps.values()]
+    assert features == ["LegGeometry", "TemporalImputer"]
+    assert [type(s).__name__ for s in boosting[0].named_steps.values()] == features
     assert type(boosting[1]).__name__ == "TemporalPooling"
     assert bench.model("linear", split)[-1].__class__.__name__ == "LogisticRegression"
 
@@ -73,16 +78,19 @@ def test_quick_run_scores_every_model_at_every_size_and_writes_nothing(monkeypat
 
 
 def _rows():
-    ap = {"resnets": (0.80, 0.86), "linear": (0.82, 0.84), "boosting": (0.81, 0.87)}
+    ap = {"resnets": (0.80, 0.86), bench.SWAP: (0.83, 0.86), "linear": (0.82, 0.84),
+          "boosting": (0.81, 0.87)}
     return [{"obs": 30, "videos": n, "windows": 10 * n, "model": m, "ap": ap[m][i],
-             "ap_per_seed": [ap[m][i]] * (2 if m == "resnets" else 1)}
+             "ap_per_seed": [ap[m][i]] * (2 if m in bench.RESNETS else 1)}
             for m in ap for i, n in enumerate((35, 267))]
 
 
-def test_differences_read_resnets_minus_linear_and_boosting_minus_resnets():
+def test_differences_read_each_pair_at_each_size():
     text = bench.differences(_rows())
-    assert text == ("Obs 30, at 35, 267 videos: ResNets minus linear -0.020, +0.020; "
-                    "boosting minus ResNets +0.010, +0.010.")
+    assert text == ("Obs 30, at 35, 267 videos: resnets minus linear -0.020, +0.020; "
+                    "resnets + leg swap minus linear +0.010, +0.020; "
+                    "resnets + leg swap minus resnets +0.030, +0.000; "
+                    "boosting minus resnets + leg swap -0.020, +0.010.")
 
 
 def test_draw_curve_has_one_panel_per_observation_length_and_a_line_per_model():

@@ -71,13 +71,25 @@ def test_score_trains_on_the_fold_and_scores_the_held_out_videos(synthetic_split
     assert groups[0] not in set(np.asarray(fold.train.groups))
 
 
-def test_score_seeds_the_resnets(synthetic_split):
+def test_score_seeds_the_resnets(synthetic_split, monkeypatch):
     groups = np.asarray(synthetic_split.train.groups)
     held_out = groups == groups[0]
     args = (synthetic_split, np.flatnonzero(~held_out), np.flatnonzero(held_out), "gait",
             ("gait",))
     assert bench._score(*args, seed=0) == bench._score(*args, seed=0)
-    assert bench._score(*args, seed=0) != bench._score(*args, seed=1)
+    fitted, fit_task = [], table.fit_task
+
+    def recording_fit(model, split, task):
+        fitted.append(fit_task(model, split, task))
+        return fitted[-1]
+
+    monkeypatch.setattr(table, "fit_task", recording_fit)
+    bench._score(*args, seed=0)
+    bench._score(*args, seed=1)
+    assert [model[-1].random_state for model in fitted] == [0, 1]
+    # The AP of 16 held-out windows may coincide; the probabilities do not.
+    X = synthetic_split.train.X
+    assert not np.allclose(fitted[0].predict_proba(X), fitted[1].predict_proba(X))
 
 
 def test_figure_draws_every_cell_and_one_legend_entry_per_kind():

@@ -239,6 +239,9 @@ class LegGeometry(_PoseFeatures):
     [0.5, 0.5, 3.142, 3.142, 0.001, 0.185]
     """
 
+    #: The features' order with the right and left leg exchanged, ``(d2, d1, theta2, theta1,
+    #: x, y)``: walking or standing stays the same (``GaitClassifier(mirror=LEG_SWAP)``).
+    LEG_SWAP = (1, 0, 3, 2, 4, 5)
     _parameter_constraints = {**_PoseFeatures._parameter_constraints,
                               "image_size": ["array-like"]}
     _keypoints = ("l_shoulder", "r_shoulder", "l_hip", "r_hip",
