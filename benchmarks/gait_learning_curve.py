@@ -116,10 +116,11 @@ def model(kind, split, seed=0):
     return resnet
 
 
-def _score(split, kind, seed, test):
+def _score(split, kind, seed):
     torch.set_num_threads(1)
     fitted = table.fit_task(model(kind, split, seed), split, "gait")
-    return task_average_precision("gait", test.y["gait"], fitted.predict_proba(test.X))
+    return task_average_precision("gait", split.test.y["gait"],
+                                  fitted.predict_proba(split.test.X))
 
 
 def curve(settings, train_tracks, test_tracks, clean_test_tracks, videos, seeds, n_jobs):
@@ -137,12 +138,11 @@ def curve(settings, train_tracks, test_tracks, clean_test_tracks, videos, seeds,
             n_videos = len(np.unique(np.asarray(train.groups)))
             for kind in MODELS:
                 for seed in (seeds if kind in RESNETS else (0,)):
-                    jobs.append(((obs, n_videos, len(train), kind, seed), split, test))
+                    jobs.append(((obs, n_videos, len(train), kind, seed), split))
     jobs.sort(key=lambda job: (job[0][3] != SWAP, job[0][3] not in RESNETS, -job[0][2]))
-    aps = Parallel(n_jobs=n_jobs)(delayed(_score)(split, key[3], key[4], test)
-                                  for key, split, test in jobs)
+    aps = Parallel(n_jobs=n_jobs)(delayed(_score)(split, key[3], key[4]) for key, split in jobs)
     by_point = {}
-    for ((obs, n_videos, n_windows, kind, _), _, _), ap in zip(jobs, aps):
+    for ((obs, n_videos, n_windows, kind, _), _), ap in zip(jobs, aps):
         by_point.setdefault((obs, n_videos, n_windows, kind), []).append(float(ap))
     rows = [{"obs": obs, "videos": n_videos, "windows": n_windows, "model": kind,
              "ap": float(np.mean(v)), "ap_per_seed": v}
