@@ -15,8 +15,6 @@ in minutes on a shared machine) predicts JAAD's test windows with and without it
 (about 10 minutes on 2 cores; ``--quick`` is a smoke run that writes nothing).
 """
 
-import argparse
-import os
 import pickle
 import time
 from pathlib import Path
@@ -24,9 +22,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from benchmarks._common import (CPU_SETTINGS, EGO_COLUMN, FRAME_BUDGET_MS,
+from benchmarks._common import (CPU_SETTINGS, Run, EGO_COLUMN, FRAME_BUDGET_MS,
                                 JAAD_ARCHIVE, MASK_SIZE, MODALITIES, OBS_LEN, VRUNET_CPU,
                                 VRUNET_MLP, frame_windows, training_set)
+from benchmarks._common import parser as bench_parser
 from benchmarks._report import markdown_table, write_results, write_section
 from estimators import VRUNetEstimator
 from estimators._base import BaseNetEstimator
@@ -76,7 +75,9 @@ def estimator_variants(net):
     return variants
 
 
-def latency_rows(repeats, threads):
+def latency_rows(repeats):
+    """Times of one frame's prediction by each variant and by the bare module (torch
+    threads as set by the caller)."""
     rng = np.random.default_rng(0)
     X_fit, y_fit = training_set(8, rng)
     # flip_average=True at fit: the module's own setting, which skorch's path reads.
@@ -96,23 +97,16 @@ def latency_rows(repeats, threads):
                 module(**tensors, flip_average=False)
         return run
 
-    rows = []
-    for n_threads in threads:
-        torch.set_num_threads(n_threads)
-        fns = [lambda e=e: e.predict_all(frame) for e in estimators.values()]
-        fns += [bare(dtype) for dtype in dtypes()]
-        times = timed(fns, repeats)
-        raw = dict(zip(dtypes(), times[len(estimators):]))
-        for (name, est), t in zip(estimators.items(), times):
-            rows.append({"what": name, "threads": n_threads, **t,
-                         "vs_budget": t["median_ms"] / FRAME_BUDGET_MS,
-                         "vs_bare_module": t["median_ms"] / raw[est.inference_dtype][
-                             "median_ms"]})
-        for dtype, t in raw.items():
-            rows.append({"what": f"bare module forward, one pass, {dtype}",
-                         "threads": n_threads, **t,
-                         "vs_budget": t["median_ms"] / FRAME_BUDGET_MS, "vs_bare_module": 1.0})
-    torch.set_num_threads(threads[-1])
+    fns = [lambda e=e: e.predict_all(frame) for e in estimators.values()]
+    fns += [bare(dtype) for dtype in dtypes()]
+    times = timed(fns, repeats)
+    raw = dict(zip(dtypes(), times[len(estimators):]))
+    rows = [{"what": name, **t, "vs_budget": t["median_ms"] / FRAME_BUDGET_MS,
+             "vs_bare_module": t["median_ms"] / raw[est.inference_dtype]["median_ms"]}
+            for (name, est), t in zip(estimators.items(), times)]
+    rows += [{"what": f"bare module forward, one pass, {dtype}", **t,
+              "vs_budget": t["median_ms"] / FRAME_BUDGET_MS, "vs_bare_module": 1.0}
+             for dtype, t in raw.items()]
     return rows
 
 
@@ -128,7 +122,6 @@ def flip_quality_rows(archive, quick, train_stride=14):
     net = VRUNetEstimator(modalities=("box", "context"), context_columns=(EGO_COLUMN,),
                           tasks=MULTI_TASKS, **{**VRUNET_CPU, **VRUNET_MLP,
                                                 **({"max_epochs": 1} if quick else {})})
-    torch.set_num_threads(1)
     net.fit(train.X, train.y)
     rows = []
     for flip in (False, True):
@@ -184,29 +177,23 @@ def _synthetic_windows(n_windows):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="few repeats, a smoke run that writes nothing")
+    parser = bench_parser(__doc__, quick="few repeats, a smoke run that writes nothing")
     parser.add_argument("--archive", type=Path, default=JAAD_ARCHIVE,
                         help="JAAD annotations, for the quality of flip_average")
     args = parser.parse_args()
-    start = time.perf_counter()
-    threads = torch.get_num_threads()
-    load_before = os.getloadavg()[0]
-    latency = latency_rows(5 if args.quick else 30, sorted({1, threads}))
-    throughput = throughput_rows(64 if args.quick else 512, 1 if args.quick else 2)
-    quality = flip_quality_rows(args.archive, args.quick)
-    load_after = os.getloadavg()[0]
-    wall = time.perf_counter() - start
+    with Run(threads=1) as run:
+        latency = latency_rows(5 if args.quick else 30)
+        throughput = throughput_rows(64 if args.quick else 512, 1 if args.quick else 2)
+        quality = flip_quality_rows(args.archive, args.quick)
     if args.quick:
         print(latency, throughput, quality)
         return
-    payload = {"frame_budget_ms": FRAME_BUDGET_MS, "torch_threads": threads,
-               "load_average": [load_before, load_after], "latency": latency,
+    payload = {"frame_budget_ms": FRAME_BUDGET_MS, "torch_threads": run.threads,
+               "load_average": list(run.load), "latency": latency,
                "throughput": throughput, "flip_quality": quality, "mask_size": MASK_SIZE,
                "scene_size": (90, 160), "quick": args.quick}
     write_results("bench_vrunet", payload)
-    table = markdown_table(latency, ["what", "threads", "median_ms", "p90_ms", "min_ms",
+    table = markdown_table(latency, ["what", "median_ms", "p90_ms", "min_ms",
                                      "vs_budget", "vs_bare_module"],
                            {c: "{:.2f}" for c in ("median_ms", "p90_ms", "min_ms",
                                                   "vs_budget", "vs_bare_module")})
@@ -224,16 +211,15 @@ def main():
           "the frame's pedestrians (`np.broadcast_to`), mean mask at the default scene size "
           f"90x160; `vs_budget` is the median over the 30 fps budget of "
           f"{FRAME_BUDGET_MS:.1f} ms; the variants are timed in turn so that they share "
-          f"the machine's load{NO_BF16 if len(dtypes()) == 1 else ''}. Load average "
-          f"{load_before:.1f} before, {load_after:.1f} after (the machine is shared).\n\n"
-          f"{table}\n\nTraining throughput ({threads} torch threads):\n\n{train}\n\n"
+          f"the machine's load{NO_BF16 if len(dtypes()) == 1 else ''}. {run.load_note()}\n\n"
+          f"{table}\n\nTraining throughput:\n\n{train}\n\n"
           "What mirror averaging buys: one VRUNet of `jaad_trajectory.py`'s multi-task row "
           f"(MLP decoder, box + ego action, {', '.join(MULTI_TASKS)} heads), fitted once on "
           f"{q['train_windows']} JAAD train windows (stride 14; the benchmark's stride 2 "
           f"would take 7x longer), predicting the {q['test_windows']} test windows without "
           "and with `flip_average` (one torch thread; squared pixels, average precision):"
           f"\n\n{flips}\n")
-    write_section("bench_vrunet", md, wall)
+    write_section("bench_vrunet", md, run.wall_s)
     print(md)
 
 
