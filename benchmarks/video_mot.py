@@ -14,15 +14,14 @@ Run from the repository root: ``python -m benchmarks.video_mot [--quick]`` (need
 ``video`` and ``mot`` extras and the ground truth, see ``--gt``).
 """
 
-import argparse
-import os
 import time
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from benchmarks._common import VRUNET_CPU
+from benchmarks._common import VRUNET_CPU, Run
+from benchmarks._common import parser as bench_parser
 from benchmarks._report import markdown_table, write_figure, write_results, write_section
 from estimators import VRUNetEstimator
 from vrufeat.datasets import fetch_vtest, load_sample
@@ -162,15 +161,18 @@ def draw_speed(rows):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--quick", action="store_true",
-                        help="a smoke test: settings 0, 5 and 10 (start, default, default with "
-                        "pose) on frames 0-99, printed, nothing recorded")
+    parser = bench_parser(__doc__, quick="a smoke test: settings 0, 5 and 10 (start, default, "
+                          "default with pose) on frames 0-99, printed, nothing recorded")
     parser.add_argument("--gt", type=Path, default=GT, help="PETS09-S2L1 gt.txt")
     parser.add_argument("--still", type=int, default=250, help="frame drawn (0-399)")
     args = parser.parse_args()
     cv2.setNumThreads(1)
-    wall = time.perf_counter()
+    with Run(threads=1) as run:
+        record(args, run)
+
+
+def record(args, run):
+    """Score every setting (in ``run``, the benchmark's harness) and record the table."""
     path = fetch_vtest()
     n_frames = 100 if args.quick else N_FRAMES
     numbers = QUICK if args.quick else range(len(SETTINGS))
@@ -221,7 +223,6 @@ def main():
         write_figure(NAME, "speed", draw_speed(rows),
                      "MOTA and IDF1 against frames per second of CPU time (cpu_fps); points "
                      "labelled by setting; dotted: the goals (0.65, 10 fps)")]
-    wall = time.perf_counter() - wall
     md = (f"OpenCV's `vtest.avi` = MOT15 PETS09-S2L1, video frames 0-{n_frames - 1} "
           f"({sum(len(truth[f][1]) for f in truth if f < n_frames)} ground-truth boxes of "
           f"{len({int(i) for f in truth if f < n_frames for i in truth[f][1]})} people; "
@@ -235,8 +236,7 @@ def main():
           "box drawn; rows `Nv` drop the boxes of tracks whose pose marks them "
           "`likely_false`. `ids`: track ids drawn; `IDs`: id switches; `frag`: "
           "fragmentations. Times: ms per video frame of each stage, one OpenCV / torch "
-          "thread, on a machine shared with other jobs (load average at the end: "
-          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores), so compare stages with "
+          "thread, on a machine shared with other jobs ({run.load_note()}), so compare stages with "
           "decoding in the same row rather than across runs; fps = 1000 / (decode + detect "
           "+ track + pose + predict), wall clock. `cpu_ms`: CPU time of the process per frame (all "
           "its threads), less sensitive to the other jobs: `cpu_fps` = 1000 / `cpu_ms` is "
@@ -251,8 +251,8 @@ def main():
           + "\n\n" + "\n\n".join(figures) + "\n")
     print(md)
     write_results(NAME, {"n_frames": n_frames, "rows": rows, "best": best,
-                         "wall_s": wall, "load_average": list(os.getloadavg())})
-    write_section(NAME, md, wall)
+                         "wall_s": run.wall_s, "load_average": list(run.load)})
+    write_section(NAME, md, run.wall_s)
 
 
 if __name__ == "__main__":
