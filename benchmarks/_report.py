@@ -1,6 +1,7 @@
 """Shared reporting for benchmarks: JSON results, PNG figures and sections of RESULTS.md."""
 
 import json
+import math
 import os
 import platform
 import re
@@ -112,6 +113,137 @@ def write_figure(name, stem, draw, caption, size=(6.4, 4.0)):
     path = RESULTS_DIR / f"{name}_{stem}.png"
     fig.savefig(path, dpi=100)
     return f"![{caption}]({RESULTS_DIR.name}/{path.name})\n\n*{caption}*"
+
+
+#: Style of a reference line (chance, perfect calibration): dashed dark grey, under the data.
+REFERENCE_STYLE = {"color": "0.3", "linestyle": "--", "linewidth": 1.0, "zorder": 1}
+
+
+def chance_line(ax, level, label=None):
+    """Draw a chance level as a labelled dashed horizontal line across ``ax``.
+
+    The chance level of average precision is the test set's share of
+    positives (a random ranking's AP); of balanced accuracy it is
+    ``1 / n_classes``. A ROC curve's chance line is the diagonal
+    (:func:`diagonal_line`).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    level : float
+        The chance level, in the units of the y axis.
+    label : str, optional
+        The legend entry; default ``"chance (<level>)"`` with 3 decimals.
+
+    Returns
+    -------
+    matplotlib.lines.Line2D
+        The line (its label goes in the legend).
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from benchmarks._report import chance_line
+    >>> line = chance_line(Figure().subplots(), 0.25)
+    >>> line.get_label(), line.get_ydata()[0]
+    ('chance (0.250)', 0.25)
+    """
+    level = float(level)
+    if not math.isfinite(level):
+        raise ValueError(f"chance level must be a finite number, got {level}")
+    return ax.axhline(level, label=f"chance ({level:.3f})" if label is None else label,
+                      **REFERENCE_STYLE)
+
+
+def diagonal_line(ax, label):
+    """Draw the labelled dashed diagonal from (0, 0) to (1, 1) of a unit-square plot.
+
+    The chance line of a ROC curve (label it ``"chance"``) and the perfect
+    line of a reliability diagram (``"perfectly calibrated"``).
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from benchmarks._report import diagonal_line
+    >>> line = diagonal_line(Figure().subplots(), "chance")
+    >>> line.get_xydata().tolist()
+    [[0.0, 0.0], [1.0, 1.0]]
+    """
+    return ax.plot([0, 1], [0, 1], label=label, **REFERENCE_STYLE)[0]
+
+
+def legend_below(ax, **kwargs):
+    """Put the legend of ``ax`` under its x label, outside the axes, so it hides no data.
+
+    For a panel whose legend is its own (per-panel values in the labels);
+    :func:`figure_legend` draws one legend for panels that share their
+    entries. The figure's constrained layout makes room for it.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Axes whose labelled artists go in the legend.
+    **kwargs
+        Passed to ``ax.legend`` (``fontsize``, ``ncols``, ``title``, ...).
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from benchmarks._report import legend_below
+    >>> ax = Figure(layout="constrained").subplots()
+    >>> _ = ax.plot([0, 1], label="data")
+    >>> [t.get_text() for t in legend_below(ax).get_texts()]
+    ['data']
+    """
+    from matplotlib.transforms import ScaledTranslation
+
+    fig = ax.figure
+    # Tick labels and x label sit a fixed number of points under the axes, whatever the
+    # layout does to the axes later: anchor the legend that far under the axes.
+    below = (ax.bbox.y0 - ax.xaxis.get_tightbbox().y0) / fig.dpi
+    shift = ScaledTranslation(0, -below, fig.dpi_scale_trans)
+    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0),
+                     bbox_transform=ax.transAxes + shift, **kwargs)
+
+
+def figure_legend(fig, **kwargs):
+    """One legend for all panels of ``fig``, under them, each label once.
+
+    Panels that share entries (a model drawn in the same colour in every
+    panel) get one legend outside every axes, so it hides no data. Needs the
+    figure's constrained layout (:func:`write_figure` sets it).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    **kwargs
+        Passed to ``fig.legend`` (``ncols``, ``fontsize``, ...).
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from benchmarks._report import figure_legend
+    >>> fig = Figure(layout="constrained")
+    >>> for ax in fig.subplots(1, 2):
+    ...     _ = ax.plot([0, 1], label="model")
+    >>> [t.get_text() for t in figure_legend(fig).get_texts()]
+    ['model']
+    """
+    entries = {}
+    for ax in fig.axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            entries.setdefault(label, handle)
+    return fig.legend(list(entries.values()), list(entries), loc="outside lower center",
+                      **kwargs)
 
 
 def write_section(name, markdown, wall_s):
