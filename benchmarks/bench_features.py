@@ -15,7 +15,7 @@ import tracemalloc
 import numpy as np
 
 from benchmarks._common import Run, parser
-from benchmarks._report import (markdown_table, write_figure, write_results,
+from benchmarks._report import (legend_below, markdown_table, write_figure, write_results,
                                 write_section)
 from vrufeat.datasets import KEYPOINTS, make_pedestrians
 from vrufeat.pose import ArmAngles, HeadKeypoints, LegGeometry
@@ -288,7 +288,7 @@ def draw_sweep(sweep):
         scene_ax.minorticks_off()
         for ax in (pose_ax, scene_ax):
             ax.grid(True, which="both", alpha=0.3)
-            ax.legend(fontsize="small")
+            legend_below(ax, fontsize="small", ncols=2)
     return draw
 
 
