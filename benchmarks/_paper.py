@@ -88,8 +88,9 @@ class Split:
 class Cell:
     """One table cell: the test AP (None when the model cannot run), what it used, details.
 
-    ``curve`` is the test precision-recall curve ``(recall, precision)``, drawn
-    but not written to the JSON.
+    ``curve`` is the test precision-recall curve ``(recall, precision, positive
+    rate)`` (the rate: a random ranking's AP, the chance line), drawn but not
+    written to the JSON.
     """
 
     ap: float | None
@@ -161,7 +162,10 @@ def test_cell(split, task, proba, inputs):
 
 
 def pr_curve(task, y, proba):
-    """``(recall, precision)`` on the known labels; ORNT pools its four one-vs-rest problems."""
+    """``(recall, precision, positive rate)`` on the known labels.
+
+    ORNT pools its four one-vs-rest problems (so its positive rate is 1/4).
+    """
     known = y >= 0
     y, proba = y[known], np.asarray(proba)[known]
     if task == "orientation":
@@ -169,7 +173,7 @@ def pr_curve(task, y, proba):
     else:
         y, score = y == 1, proba[:, 1]
     precision, recall, _ = precision_recall_curve(y, score)
-    return recall, precision
+    return recall, precision, float(np.mean(y))
 
 
 def predict_task(estimator, X, task):

@@ -115,8 +115,9 @@ def write_figure(name, stem, draw, caption, size=(6.4, 4.0)):
     return f"![{caption}]({RESULTS_DIR.name}/{path.name})\n\n*{caption}*"
 
 
-#: Style of a reference line (chance, perfect calibration): dashed dark grey, under the data.
-REFERENCE_STYLE = {"color": "0.3", "linestyle": "--", "linewidth": 1.0, "zorder": 1}
+#: Style of a reference line (chance, perfect calibration): dashed dark grey, over bars and
+#: patches (zorder 1) but under data lines (zorder 2).
+REFERENCE_STYLE = {"color": "0.3", "linestyle": "--", "linewidth": 1.0, "zorder": 1.5}
 
 
 def chance_line(ax, level, label=None):
@@ -178,7 +179,8 @@ def legend_below(ax, **kwargs):
 
     For a panel whose legend is its own (per-panel values in the labels);
     :func:`figure_legend` draws one legend for panels that share their
-    entries. The figure's constrained layout makes room for it.
+    entries. The figure's constrained layout makes room for it. Call it after
+    the x label and tick labels are set: the legend goes under them.
 
     Parameters
     ----------

@@ -36,8 +36,8 @@ from sklearn.pipeline import make_pipeline
 
 from benchmarks import _paper as paper
 from benchmarks._common import Run, parser
-from benchmarks._report import (markdown_table, write_figure, write_results,
-                                write_section)
+from benchmarks._report import (chance_line, figure_legend, markdown_table, write_figure,
+                                write_results, write_section)
 from vrufeat.datasets import make_pedestrians
 from vrufeat.metrics import task_average_precision
 from vrufeat.pose import LegGeometry
@@ -126,8 +126,10 @@ def curve(settings, train_tracks, test_tracks, clean_test_tracks, videos, seeds,
         train_all = paper.windows(obs, settings.train_stride).transform(train_tracks)
         test = paper.windows(obs, settings.test_stride).transform(test_tracks)
         clean = paper.windows(obs, settings.test_stride).transform(clean_test_tracks)
+        known = test.y["gait"][test.y["gait"] >= 0]
         oracles[obs] = {"ap": oracle_ap(test.y["gait"], clean.y["gait"]),
-                        "label_wrong": label_wrong(test.y["gait"], clean.y["gait"])}
+                        "label_wrong": label_wrong(test.y["gait"], clean.y["gait"]),
+                        "positives": float(np.mean(known == 1))}  # a random ranking's AP
         for n in videos:
             train = first_videos(train_all, n)
             split = paper.Split("synthetic", obs, train, test, None, None, settings, None)
@@ -172,13 +174,15 @@ def draw_curve(rows, oracles):
                     for r in pts:
                         ax.plot([r["videos"]] * len(r["ap_per_seed"]), r["ap_per_seed"], ".",
                                 color=COLORS[kind], alpha=0.5)
-            ax.axhline(oracle["ap"], ls="--", color="grey", label="oracle (labels before noise)")
+            ax.axhline(oracle["ap"], ls="-.", color="k", lw=1,
+                       label="oracle (labels before noise)")
+            chance_line(ax, oracle["positives"], label="chance (test positive rate)")
             ax.set(xscale="log", xlabel="training videos", title=f"obs {obs} frames")
             ax.set_xticks(x, [str(v) for v in x])
             ax.set_xticks([], minor=True)
             ax.grid(True, alpha=0.3)
         axes[0].set_ylabel("gait AP on independent test videos")
-        axes[0].legend(fontsize="small")
+        figure_legend(fig, fontsize="small", ncols=3)
     return draw
 
 
@@ -217,7 +221,8 @@ def main(argv=None):
     if not args.quick:
         md += write_figure("gait_learning_curve", "ap", draw_curve(rows, oracles),
                            "Gait AP on independent test videos against the number of "
-                           "training videos, per model; dashed: the oracle", size=(9.0, 4.0))
+                           "training videos, per model; dash-dot: the oracle, dashed: chance",
+                           size=(9.0, 4.6))
     print(md)
     if args.quick:
         return rows, oracles

@@ -31,7 +31,7 @@ from joblib import Parallel, delayed
 from benchmarks import _pie
 from benchmarks._common import (EGO_COLUMN, JAAD_ARCHIVE, TRAIN_STRIDE, VRUNET_CPU, VRUNET_MLP,
                                 Run, parser)
-from benchmarks._report import (markdown_table, write_figure, write_results,
+from benchmarks._report import (figure_legend, markdown_table, write_figure, write_results,
                                 write_section)
 from estimators import BoxTrajectoryRegressor, ConstantVelocity, VRUNetEstimator
 from vrufeat.datasets import CONTEXT, load_jaad
@@ -65,7 +65,7 @@ MULTI_TASKS = ("gait", "attention", "crossing")
 #: Name of the multi-task row: VRUNet with action heads.
 MULTI_ROW = f"VRUNet multi-task ({', '.join(MULTI_TASKS)} heads)"
 #: Test windows drawn in the example-paths figure.
-N_EXAMPLES = 8
+N_EXAMPLES = 4
 
 
 def candidates(quick, dataset="jaad"):
@@ -161,31 +161,38 @@ def example_windows(ws, n, rng):
 
 
 def draw_paths(ws, index, predictions):
-    """Figure: observed, true and predicted paths of some windows on a blank 1920x1080 frame."""
-    from matplotlib.patches import Rectangle
+    """Figure: observed, true and predicted box centres of some windows, a panel each.
 
+    Each panel is zoomed on its pedestrian (y down, as in the image); a dot marks
+    where each path ends (the last observed or predicted frame).
+    """
     def centres(b):
         return (b[..., :2] + b[..., 2:]) / 2
 
+    #: (colour, line style, width) of the truth and of each predictor, in that order.
+    styles = [("C2", "-", 2.0), ("C0", "-.", 1.5), ("C1", "--", 1.5), ("0.45", ":", 1.5)]
+
     def draw(fig):
-        ax = fig.subplots()
-        styles = [("C2", "-"), ("C0", "-"), ("C1", "--"), ("0.5", ":")]
-        for k, i in enumerate(index):
-            obs, true = ws.X["box"][i], ws.y["trajectory"][i]
-            ax.plot(*centres(obs).T, "k-", lw=1.5, label="observed" if k == 0 else None)
-            x1, y1, x2, y2 = obs[-1]
-            ax.add_patch(Rectangle((x1, y1), x2 - x1, y2 - y1, fill=False, ec="k", lw=0.8))
-            paths = [("true", true)] + [(name, p[i]) for name, p in predictions.items()]
-            for (name, path), (colour, style) in zip(paths, styles):
-                ax.plot(*centres(path).T, color=colour, ls=style, lw=1.2,
-                        label=name if k == 0 else None)
-                x1, y1, x2, y2 = path[-1]
-                ax.add_patch(Rectangle((x1, y1), x2 - x1, y2 - y1, fill=False, ec=colour,
-                                       ls=style, lw=0.8))
-        ax.set(xlim=(0, 1920), ylim=(1080, 0), aspect="equal", xlabel="x (px)",
-               ylabel="y (px)", title="Box centres over 0.5 s observed and 1.5 s predicted; "
-                                      "boxes at the last observed and last predicted frame")
-        ax.legend(fontsize="small", loc="lower right")
+        axes = fig.subplots(1, len(index), squeeze=False)[0]
+        for ax, i in zip(axes, index):
+            height = np.ptp(ws.X["box"][i][-1, 1::2])  # at the last observed frame
+            paths = [("observed", ws.X["box"][i], ("k", "-", 2.0)),
+                     *zip(["true future", *predictions],
+                          [ws.y["trajectory"][i], *(p[i] for p in predictions.values())],
+                          styles)]
+            for name, path, (colour, style, width) in paths:
+                xy = centres(path)
+                ax.plot(*xy.T, color=colour, ls=style, lw=width, label=name)
+                ax.plot(*xy[-1], "o", color=colour, ms=4)
+            points = np.concatenate([centres(path) for _, path, _ in paths])
+            middle = (points.min(0) + points.max(0)) / 2
+            half = max(np.ptp(points, axis=0).max() / 2 * 1.15, 20)
+            ax.set(xlim=(middle[0] - half, middle[0] + half),
+                   ylim=(middle[1] + half, middle[1] - half), aspect="equal",
+                   xlabel="x (px)", title=f"{ws.groups[i]}, box {height:.0f} px tall")
+            ax.grid(True, alpha=0.3)
+        axes[0].set_ylabel("y (px)")
+        figure_legend(fig, ncols=3)
     return draw
 
 
@@ -297,10 +304,12 @@ def draw_figures(name, rows, predictions, test, shown):
         write_figure(name, "paths", draw_paths(
             test, example_windows(test, N_EXAMPLES, np.random.default_rng(0)),
             {label: predictions[i] for i, label in shown.items()}),
-            f"{N_EXAMPLES} test windows of different videos (seeded draw among pedestrians "
-            "moving >= 60 px): observed centres (black), true future (green), the best "
-            "VRUNet on val (blue), the best BoxTrajectoryRegressor on val (orange dashed), "
-            "constant velocity (grey dotted)", size=(9.6, 5.8))])
+            f"Box centres of {N_EXAMPLES} test windows of different videos (seeded draw "
+            "among pedestrians moving >= 60 px), each panel zoomed on its pedestrian: "
+            "0.5 s observed (black), 1.5 s true future (green), the best VRUNet on val "
+            "(blue dash-dot), the best BoxTrajectoryRegressor on val (orange dashed), "
+            "constant velocity (grey dotted); dots: the last frame of each path",
+            size=(12, 4.4))])
 
 
 def main(argv=None):

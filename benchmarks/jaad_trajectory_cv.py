@@ -23,7 +23,7 @@ from sklearn.model_selection import GroupKFold
 
 from benchmarks._common import (EGO_COLUMN, JAAD_ARCHIVE, TRAIN_STRIDE, VRUNET_CPU, VRUNET_MLP,
                                 Run, parser)
-from benchmarks._report import (markdown_table, write_figure, write_results,
+from benchmarks._report import (legend_below, markdown_table, write_figure, write_results,
                                 write_section)
 from estimators import BoxTrajectoryRegressor, VRUNetEstimator
 from vrufeat.datasets import load_jaad
@@ -99,7 +99,7 @@ def draw_folds(rows, n_folds, videos):
                ylabel="MSE_1.5 (px²)",
                title="Grouped 5-fold CV over JAAD's train videos")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize="small")
+        legend_below(ax, fontsize="small")
     return draw
 
 
@@ -116,7 +116,7 @@ def main(argv=None):
         videos = len(np.unique(groups)) // N_FOLDS
         md += write_figure("jaad_trajectory_cv", "folds", draw_folds(rows, N_FOLDS, videos),
                            "MSE_1.5 of each held-out fold of train videos, per configuration",
-                           size=(8.0, 4.5))
+                           size=(8.0, 5.4))
     print(md)
     if args.quick:
         return

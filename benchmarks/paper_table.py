@@ -25,8 +25,8 @@ from benchmarks._paper import (COLUMNS, LINEAR_ROW, LINEAR_TASKS, OBS_LENS, QUIC
                                Settings, attention_model, distraction_model, feature_inputs,
                                fit_task, gait_model, linear_model, predict_task, scene, splits,
                                test_cell)
-from benchmarks._report import (markdown_table, write_figure, write_results,
-                                write_section)
+from benchmarks._report import (chance_line, legend_below, markdown_table, write_figure,
+                                write_results, write_section)
 from estimators import (ActionStates, CrossingSVM, GaitClassifier, VRUNetEstimator, known_labels,
                         observed_labels)
 from estimators.nn import ResNet1d
@@ -279,19 +279,26 @@ CURVE_ROWS = {"Modular": "C0", "VRUNet": "C3", LINEAR_ROW: "C2",
 def draw_curves(curves):
     """``draw(fig)`` of one split's PR curves: a panel per task, a line per row in CURVE_ROWS.
 
-    ``curves`` maps a row name to ``{task: (cell AP, (recall, precision))}``.
+    ``curves`` maps a row name to ``{task: (cell AP, (recall, precision, positive
+    rate))}``; the positive rate of the test windows is the chance line.
     """
     def draw(fig):
         axes = fig.subplots(1, len(TASKS), sharey=True)
         for ax, task in zip(axes, TASKS):
-            for name, colour in CURVE_ROWS.items():
-                if task in curves.get(name, {}):
-                    ap, (recall, precision) = curves[name][task]
-                    ax.plot(recall, precision, color=colour, drawstyle="steps-post",
-                            label=f"{name.split(' on ')[0]} ({ap:.3f})")
+            drawn = [(name, colour) for name, colour in CURVE_ROWS.items()
+                     if task in curves.get(name, {})]
+            for name, colour in drawn:
+                ap, (recall, precision, _) = curves[name][task]
+                ax.plot(recall, precision, color=colour, drawstyle="steps-post",
+                        label=f"{name.split(' on ')[0]} ({ap:.3f})")
             ax.set(title=task.upper() + (" (pooled 1-vs-rest)" if task == "orientation" else ""),
                    xlabel="recall", xlim=(0, 1), ylim=(0, 1.02))
-            ax.legend(fontsize=7, loc="lower left")
+            if drawn:  # the same test windows for every row
+                chance_line(ax, curves[drawn[0][0]][task][1][2])
+                legend_below(ax, fontsize=7, title="AP", title_fontsize=7)
+            else:
+                ax.text(0.5, 0.5, "no model for this task\non this data", ha="center",
+                        va="center", transform=ax.transAxes)
         axes[0].set_ylabel("precision")
     return draw
 
@@ -302,7 +309,8 @@ def figures(curves):
     for (data, obs_len), by_row in curves.items():
         parts.append(write_figure(
             "paper_table", f"pr_{data}_{obs_len}", draw_curves(by_row),
-            f"Test precision-recall curves, {data}, obs {obs_len}", size=(16, 3.6)))
+            f"Test precision-recall curves, {data}, obs {obs_len}; dashed: chance "
+            "(the test windows' positive rate)", size=(16, 4.6)))
     return ("\n### Precision-recall curves\n\nOn the test windows, one line per main row "
             "(legend: the cell's AP). Modular: the ResNets (GAIT, ATTN, ORNT), the SVC (DIST) "
             "and the XNG SVM; Linear: logistic regression on the ResNets' pooled inputs. "

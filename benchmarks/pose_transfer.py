@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks._common import at_fps
-from benchmarks._report import markdown_table, write_figure, write_results, write_section
+from benchmarks._report import (chance_line, markdown_table, write_figure, write_results,
+                                write_section)
 from estimators import AttentionOrientationClassifier, GaitClassifier
 from sklearn.linear_model import LogisticRegression
 from sklearn.metrics import balanced_accuracy_score
@@ -310,7 +311,7 @@ def score_figure(rows):
                 ax.bar(x + 0.4 * (k - 0.5), [next(r["balanced_accuracy"] for r in sub
                                                    if r["model"] == m and r["training data"] == t)
                                               for t in trains], 0.4, label=m)
-            ax.axhline(sub[0]["chance"], color="k", ls="--", label="chance")
+            chance_line(ax, sub[0]["chance"], label=f"chance (1/{round(1 / sub[0]['chance'])})")
             ax.set_xticks(x, trains, rotation=15, fontsize=7)
             ax.set(title=task, ylabel="balanced accuracy on vtest.avi", ylim=(0, 1))
             ax.legend(fontsize=6)

@@ -63,6 +63,7 @@ def test_quick_run_scores_every_model_at_every_size_and_writes_nothing(monkeypat
     rows, oracles = bench.main(["--quick", "--n-jobs", "1"])
     assert set(oracles) == set(paper.OBS_LENS)
     assert all(0 < o["ap"] <= 1 and 0 <= o["label_wrong"] < 0.5 for o in oracles.values())
+    assert all(0 < o["positives"] < o["ap"] for o in oracles.values())  # chance < the oracle
     points = {(r["obs"], r["videos"]) for r in rows}
     assert len(points) == 2 * len(paper.OBS_LENS)
     assert {(r["obs"], r["videos"], r["model"]) for r in rows} == {
@@ -94,9 +95,11 @@ def test_draw_curve_has_one_panel_per_observation_length_and_a_line_per_model():
     from matplotlib.figure import Figure
 
     fig = Figure()
-    bench.draw_curve(_rows(), {30: {"ap": 0.95, "label_wrong": 0.04}})(fig)
+    bench.draw_curve(_rows(), {30: {"ap": 0.95, "label_wrong": 0.04, "positives": 0.6}})(fig)
     (ax,) = fig.axes
     labels = [line.get_label() for line in ax.get_lines()]
     assert set(bench.MODELS) <= set(labels)
+    chance = next(line for line in ax.get_lines() if line.get_label().startswith("chance"))
+    assert set(chance.get_ydata()) == {0.6}
     resnets = next(line for line in ax.get_lines() if line.get_label() == "resnets")
     assert list(resnets.get_xdata()) == [35, 267] and list(resnets.get_ydata()) == [0.80, 0.86]
