@@ -27,7 +27,8 @@ from sklearn.metrics import brier_score_loss, roc_auc_score
 from sklearn.pipeline import make_pipeline
 
 from benchmarks._common import Run
-from benchmarks._report import markdown_table, write_figure, write_results, write_section
+from benchmarks._report import (diagonal_line, figure_legend, markdown_table, write_figure,
+                                write_results, write_section)
 from estimators import GaitClassifier, VRUNetEstimator
 from vrufeat.boxes import BoxFeatures
 from vrufeat.datasets import load_jaad
@@ -135,15 +136,15 @@ def _draw(curves):
     def draw(fig):
         axes = fig.subplots(1, len(TASKS), sharey=True)
         for ax, task in zip(axes, TASKS):
-            ax.plot([0, 1], [0, 1], color="grey", linestyle=":", label="calibrated")
+            diagonal_line(ax, "perfectly calibrated")
             for (name, t), (frac, mean) in curves.items():
                 if t == task:
                     ax.plot(mean, frac, marker="o", markersize=3, color=colours[name],
                             label=name)
             ax.set(title=f"{task} (JAAD_beh test videos)", xlabel="mean predicted P",
                    xlim=(0, 1), ylim=(0, 1))
-            ax.legend(fontsize=7, loc="upper left")
         axes[0].set_ylabel("share of positives")
+        figure_legend(fig, fontsize="small", ncols=3)
     return draw
 
 
@@ -168,7 +169,7 @@ def main(argv=None):
     figure = write_figure(NAME, "reliability", _draw(curves),
                           "Reliability on the JAAD_beh test videos: share of positives "
                           "against mean predicted probability, 10 equal-width bins",
-                          size=(9.6, 4.0))
+                          size=(9.6, 4.8))
     table = markdown_table(rows, ["model", "task", "ECE", "Brier", "AUC", "mean P", "positives"],
                            {c: "{:.3f}" for c in ("ECE", "Brier", "AUC", "mean P", "positives")})
     text = (f"{__doc__.split(chr(10) + chr(10))[0]}\n\nJAAD_beh default split, "
