@@ -38,8 +38,8 @@ from sklearn.preprocessing import FunctionTransformer, StandardScaler
 
 from benchmarks import _pie
 from benchmarks._common import JAAD_ARCHIVE, Run, parser
-from benchmarks._report import (markdown_table, write_figure, write_results,
-                               write_section)
+from benchmarks._report import (diagonal_line, figure_legend, legend_below, markdown_table,
+                                write_figure, write_results, write_section)
 from vrufeat.boxes import BoxFeatures
 from vrufeat.datasets import CONTEXT, load_jaad
 from vrufeat.leakage import ANNOTATED, select_inputs
@@ -634,8 +634,7 @@ def draw_roc(rows):
         runs = _runs_of(rows)
         axes = fig.subplots(1, len(runs), sharey=True, squeeze=False)[0]
         for ax, (subset, regime) in zip(axes, runs):
-            ax.plot([0, 1], [0, 1], color="0.6", lw=0.8, ls=":",
-                    label="always crossing (0.500)")
+            diagonal_line(ax, "chance (0.500)")
             for k, r in enumerate(r for r in rows if (r["subset"], r["regime"]) ==
                                   (subset, regime) and r["model"] != "always crossing"):
                 t = r["_test"]
@@ -646,9 +645,8 @@ def draw_roc(rows):
                 ax.plot(pred[y == 0].mean(), pred[y == 1].mean(), "o", ms=4,
                         color=line.get_color())
             ax.set(title=f"JAAD_{subset}, {regime}", xlabel="false positive rate",
-                   xlim=(0, 1), ylim=(0, 1), aspect="equal")
-            ax.legend(fontsize=6, loc="lower right", title="AUC (first seed)",
-                      title_fontsize=6)
+                   xlim=(0, 1), ylim=(0, 1))
+            legend_below(ax, fontsize=7, title="AUC (first seed)", title_fontsize=7)
         axes[0].set_ylabel("true positive rate")
     return draw
 
@@ -679,7 +677,9 @@ def draw_tte(rows):
                    "frame to the event", ylim=(0, 1))
             ax.invert_xaxis()
         axes[0].set_ylabel("mean P(crossing), test windows")
-        axes[0].legend(fontsize=6, loc="best")
+        for label, ls in (("crossers", "-"), ("non-crossers", "--")):
+            axes[0].plot([], [], ls, color="k", label=label)
+        figure_legend(fig, fontsize="small", ncols=5)
     return draw
 
 
@@ -880,13 +880,14 @@ def draw_figures(rows):
     return "\n\n".join([
         write_figure(NAME, "roc", draw_roc(rows),
                      "Test ROC curves of every run (first seed); dots: the models' own "
-                     "decisions (their rounded AUC is the mean of the dot's two rates)",
-                     size=(12, 4.4)),
+                     "decisions (their rounded AUC is the mean of the dot's two rates); "
+                     "dashed: chance",
+                     size=(12, 6.4)),
         write_figure(NAME, "tte", draw_tte(rows),
                      "Mean predicted P(crossing) of the test windows by frames from the last "
                      "observed frame to the crossing event (or, for non-crossers, the end of "
                      "the track), crossers (solid) vs non-crossers (dashed), first seed",
-                     size=(12, 4.4))])
+                     size=(12, 4.8))])
 
 
 def section(rows, facts_by_subset, seeds, n_boot, table, boot, figures, cv):
