@@ -16,7 +16,6 @@ stride 20 on train and test. Run: ``python -m benchmarks.calibration``
 (``--quick``: one epoch, a third of the training videos, prints only).
 """
 
-import argparse
 import time
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from sklearn.metrics import brier_score_loss, roc_auc_score
 from sklearn.pipeline import make_pipeline
 
 from benchmarks._common import Run
+from benchmarks._common import parser as bench_parser
 from benchmarks._report import (diagonal_line, figure_legend, markdown_table, write_figure,
                                 write_results, write_section)
 from estimators import GaitClassifier, VRUNetEstimator
@@ -149,12 +149,10 @@ def _draw(curves):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = bench_parser(__doc__)
     parser.add_argument("--archive", type=Path, default=DEFAULT)
     parser.add_argument("--max-epochs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--quick", action="store_true")
     args = parser.parse_args(argv)
     with Run() as timed:  # one torch / BLAS / OpenMP thread
         rows, curves, n_train, n_test = run(args.archive, 1 if args.quick else args.max_epochs,

@@ -7,16 +7,16 @@ statistics of its pose are set beside those of ``make_pedestrians`` with
 pose-only gait and orientation models trained on each are scored against labels
 derived from the boxes alone.
 
-Run from the repository root: ``python benchmarks/pose_transfer.py``.
+Run from the repository root: ``python -m benchmarks.pose_transfer [--quick]``.
 """
 
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks._common import at_fps
+from benchmarks._common import Run, at_fps
+from benchmarks._common import parser as bench_parser
 from benchmarks._report import (chance_line, markdown_table, write_figure, write_results,
                                 write_section)
 from estimators import AttentionOrientationClassifier, GaitClassifier
@@ -320,13 +320,25 @@ def score_figure(rows):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = bench_parser(__doc__, quick="20 synthetic tracks, one epoch: a smoke run that "
+                          "writes nothing")
     parser.add_argument("--gt", type=Path, default=GT, help="PETS09-S2L1 gt.txt")
     parser.add_argument("--synthetic", type=int, default=150, help="synthetic training tracks")
     parser.add_argument("--epochs", type=int, default=10)
     parser.add_argument("--obs-len", type=int, default=10, help="observed frames (at 10 fps)")
     args = parser.parse_args()
-    wall = time.perf_counter()
+    if args.quick:
+        args.synthetic, args.epochs = 20, 1
+    with Run() as run:  # one torch / BLAS / OpenMP thread
+        md, payload = measure(args)
+    if not args.quick:
+        print(md)
+        write_results(NAME, {**payload, "wall_s": run.wall_s, "load_average": list(run.load)})
+        write_section(NAME, md, run.wall_s)
+
+
+def measure(args):
+    """The statistics, scores and figures of the benchmark: ``(markdown, payload)``."""
     from vrufeat.video import video_info
     path = fetch_vtest()
     info = video_info(path)
@@ -359,15 +371,13 @@ def main():
                 print(scores[-1], flush=True)
     stat_rows = [{"statistic": k, **{name: _fmt(v[k]) for name, v in stats.items()}}
                  for k in stats["vtest.avi (mediapipe)"]]
+    if args.quick:  # the scores printed as they come are the smoke run's output
+        return None, {"scores": scores}
     figures = [speed_figure(rows, fps), stats_figure(stats), score_figure(scores)]
-    wall = time.perf_counter() - wall
     md = _markdown(args, info, labels, stats, stat_rows, scores, figures, len(test),
                    walker_speeds(rows, fps))
-    print(md)
-    write_results(NAME, {"rule": RULE, "labels": {k: v.tolist() for k, v in labels.items()},
-                         "stats": stats, "scores": scores, "wall_s": wall,
-                         "load_average": list(__import__("os").getloadavg())})
-    write_section(NAME, md, wall)
+    return md, {"rule": RULE, "labels": {k: v.tolist() for k, v in labels.items()},
+                "stats": stats, "scores": scores}
 
 
 def _fmt(value):
