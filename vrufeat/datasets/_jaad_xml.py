@@ -1,10 +1,12 @@
 """Readers of the five JAAD annotation files: fast regular expressions, ElementTree fallback."""
 
+import functools
 import re
 
 import numpy as np
 
-from ._xml import Fallback, as_bytes, by_frame, check_closed, chunks, codes, numbers, parse_xml
+from ._xml import (Fallback, as_bytes, by_frame, check_closed, chunks, choices, codes,
+                   decimals, parse_xml)
 
 ACTION = {b"standing": 0, b"walking": 1}
 LOOK = {b"not-looking": 0, b"looking": 1}
@@ -15,19 +17,23 @@ VEHICLE = {b"stopped": 0, b"moving_slow": 1, b"moving_fast": 2, b"decelerating":
            b"accelerating": 4}
 INT_ATTRIBUTES = ("crossing", "crossing_point", "decision_point", "group_size", "num_lanes")
 
-_BOX = re.compile(rb'<box frame="(\d+)" keyframe="\d+" occluded="\d+" outside="\d+" '
-                  rb'xbr="([^"]*)" xtl="([^"]*)" ybr="([^"]*)" ytl="([^"]*)">')
+_BOX_TAG = (rb'<box frame="[^"<]*" keyframe="\d+" occluded="\d+" outside="\d+" '
+            rb'xbr="[^"<]*" xtl="[^"<]*" ybr="[^"<]*" ytl="[^"<]*">')
+#: Quotes (of the 16 of a box's tag) opening frame, xbr, xtl, ybr and ytl.
+_NUMBER_QUOTES = np.array([0, 8, 10, 12, 14])
+_ATTRIBUTE_NAME = re.compile(rb'<attribute name="([^"]*)">')
 _SIZE = re.compile(rb"<original_size><width>(\d+)</width><height>(\d+)</height>")
 _APP_TRACK = re.compile(rb'id="([^"]*)" label="([^"]*)" old_id="([^"]*)">')
-_APP_BOX = re.compile(rb'frame="(\d+)" hood="\d" object="\d" (phone="[01]" pose_back="[01]" '
-                      rb'pose_front="[01]" pose_left="[01]" pose_right="[01]")')
-#: Where the five 0/1 flags sit in a matched ``phone=".." .. pose_right=".."`` string.
-_FLAG_OFFSETS = [m.start() + 1 for m in re.finditer(
-    rb'"', b'phone="0" pose_back="0" pose_front="0" pose_left="0" pose_right="0"')][::2]
+_APP_BOX = re.compile(rb'frame="(\d+" hood="\d" object="\d" phone="[01]" pose_back="[01]" '
+                      rb'pose_front="[01]" pose_left="[01]" pose_right="[01])"')
+#: What an ``_APP_BOX`` match holds after the frame number, and where its five flags
+#: (phone, pose_back, pose_front, pose_left, pose_right) sit, counted from its end.
+_APP_TAIL = (b'" hood="0" object="0" phone="0" pose_back="0" pose_front="0" pose_left="0" '
+             b'pose_right="0')
+_FLAG_FROM_END = len(_APP_TAIL) - np.array([m.start() + 2 for m in re.finditer(
+    rb'="', _APP_TAIL)][2:])
 
 
-_BOX_ATTRIBUTE = re.compile(
-    rb'<attribute name="(id|old_id|look|action|cross|occlusion)">([^<]*)</attribute>')
 #: Order of the attributes the reader keeps inside a JAAD box element.
 _BEH_ATTRIBUTES = ("id", "old_id", "look", "action", "cross", "occlusion")
 _ATTRIBUTES = ("id", "old_id", "occlusion")
@@ -40,50 +46,104 @@ _LABEL_CODES = {"action": ACTION, "look": LOOK, "cross": CROSS, "occlusion": OCC
 
 
 def read_annotations(data, tree=None):
-    """Per-video dict: ``size`` (w, h), ``meta`` and a list of track records."""
+    """Per-video dict: ``size`` (w, h), ``meta`` and a list of track records.
+
+    The fast path matches each track's boxes with one regular expression
+    made for the attribute names of its first box (every box must have
+    them, in that order, with the same ``id`` and ``old_id`` and known
+    labels), then reads the numbers and labels of all the boxes of the file
+    at once, from where their quotes and tags are.
+    """
     if tree is not None:
         return _annotations_from_tree(tree)
     check_closed(data, b"annotations")
     bounds = chunks(data, b'<track label="', b"</track>")
     size = _SIZE.search(data, 0, bounds[0][0] if bounds else len(data))
-    if size is None or not bounds:
+    if size is None or not bounds or b"&" in data:  # ElementTree decodes entities
         raise Fallback
     meta = _video_meta(data[:bounds[0][0]].decode("utf-8", "replace"))
-    tracks, n_boxes = [], 0
+    tracks = []
     for start, end in bounds:
         label = data[start:data.index(b'"', start)].decode()
-        boxes = _BOX.findall(data, start, end)
-        n = len(boxes)
-        if n == 0:
+        first = data.find(b"<box ", start, end)
+        names = tuple(_ATTRIBUTE_NAME.findall(data, first, data.find(b"</box>", first, end)))
+        keep = _BEH_NAMES if label == "pedestrian" else _NAMES
+        if first < 0 or any(names.count(name) != 1 for name in keep):
             raise Fallback
-        n_boxes += n
-        values = numbers(boxes, float)  # frame xbr xtl ybr ytl
-        names = _BEH_NAMES if label == "pedestrian" else _NAMES
-        pairs = _BOX_ATTRIBUTE.findall(data, start, end)
-        # Transposed and compared as whole tuples: no Python loop over the boxes.
-        found, texts = zip(*pairs) if len(pairs) == len(names) * n else ((), ())
-        if found != names * n:
+        match = _box_run(names, keep).fullmatch(data, first, end)
+        if match is None:
             raise Fallback
-        ids, old_ids = set(texts[0::len(names)]), set(texts[1::len(names)])
-        if len(ids) != 1 or len(old_ids) != 1:
-            raise Fallback
-        rec = {"label": label, "ped_id": ids.pop().decode(), "old_id": old_ids.pop().decode(),
-               "frames": values[:, 0].astype(np.int64),
-               "box": values[:, [2, 4, 1, 3]].astype(np.float32)}
-        for j, name in enumerate(names[2:], start=2):
-            name = name.decode()
-            rec[name] = codes(texts[j::len(names)], _LABEL_CODES[name], name)
-        tracks.append(rec)
-    if n_boxes != data.count(b"<box "):
-        raise Fallback
+        tracks.append({"label": label, "ped_id": match["id"].decode(),
+                       "old_id": match["old_id"].decode(), "span": (first, end),
+                       "names": names, "keep": keep})
+    _box_columns(np.frombuffer(data, dtype=np.uint8), tracks)
     return {"size": (int(size.group(1)), int(size.group(2))), "meta": meta,
             "tracks": tracks}
 
 
+@functools.lru_cache(maxsize=None)
+def _box_run(names, keep):
+    """Regular expression of the boxes of a track, whose attributes are ``names`` in order.
+
+    The first box names its ``id`` and ``old_id``, the others repeat them;
+    the labels of ``keep`` must be known values. No number or text holds a
+    quote or a ``<``, so that every box has its quotes and tags at the same
+    places (:func:`_box_columns`).
+    """
+    def box(first):
+        parts = [_BOX_TAG]
+        for name in names:
+            if name in (b"id", b"old_id"):
+                value = f"(?P<{name.decode()}>[^<\"]*)" if first else f"(?P={name.decode()})"
+                value = value.encode()
+            elif name in keep:
+                value = b"(?:" + b"|".join(map(re.escape, _LABEL_CODES[name.decode()])) + b")"
+            else:
+                value = rb'[^<"]*'
+            parts.append(rb'<attribute name="' + re.escape(name) + rb'">' + value +
+                         rb"</attribute>")
+        return b"".join(parts) + b"</box>"
+
+    return re.compile(box(True) + b"(?:" + box(False) + b")*")
 
 
+def _box_columns(buf, tracks):
+    """Add ``frames``, ``box`` and the labels to ``tracks``, read from their quotes and tags.
 
-
+    Each track's boxes matched :func:`_box_run`, so box ``i`` of a track
+    with ``k`` attributes holds quotes ``(16 + 2k) i ...`` and ``<`` ``(2 +
+    2k) i ...`` of the track's; the numbers and labels of all the boxes of
+    the file are read at once.
+    """
+    quotes, opens = np.flatnonzero(buf == 34), np.flatnonzero(buf == 60)
+    spans = np.array([track.pop("span") for track in tracks])
+    n_names = np.array([len(track["names"]) for track in tracks])
+    first_quote, end_quote = np.searchsorted(quotes, spans.T)
+    counts = (end_quote - first_quote) // (16 + 2 * n_names)
+    of_box = np.repeat(np.arange(len(tracks)), counts)
+    bounds = np.r_[0, np.cumsum(counts)]
+    rank = np.arange(bounds[-1]) - bounds[of_box]
+    quote = first_quote[of_box] + rank * (16 + 2 * n_names)[of_box]
+    tag = np.searchsorted(opens, spans[:, 0])[of_box] + rank * (2 + 2 * n_names)[of_box]
+    values = decimals(buf, quotes[quote[:, None] + _NUMBER_QUOTES].ravel() + 1,
+                      quotes[quote[:, None] + _NUMBER_QUOTES + 1].ravel()).reshape(-1, 5)
+    frames = values[:, 0].astype(np.int64)  # frame xbr xtl ybr ytl
+    box = values[:, [2, 4, 1, 3]].astype(np.float32)
+    for track, a, b in zip(tracks, bounds[:-1], bounds[1:]):
+        track["frames"], track["box"] = frames[a:b], box[a:b]
+    for name in _BEH_NAMES[2:]:
+        column = np.array([track["names"].index(name) if name in track["keep"] else -1
+                           for track in tracks])
+        rows = np.flatnonzero(column[of_box] >= 0)
+        first = tag[rows] + 1 + 2 * column[of_box[rows]]  # <attribute name="NAME">TEXT<
+        codes = choices(buf, opens[first] + 19 + len(name), opens[first + 1],
+                        _LABEL_CODES[name.decode()])
+        a = 0
+        for track, n in zip(tracks, counts):
+            if name in track["keep"]:
+                track[name.decode()], a = codes[a:a + n], a + n
+    for track in tracks:
+        del track["names"], track["keep"]
 
 
 def _video_meta(head_text):
@@ -145,25 +205,32 @@ def read_appearance(data, tree=None):
             out[(track.get("label"), track.get("old_id"))] = (rows[:, 0], rows[:, 1:])
         return out
     check_closed(data, b"pedestrian_appearance")
-    n_boxes = 0
+    keys, rows, counts = [], [], []
     for start, end in chunks(data, b"<track ", b"</track>"):
         head = _APP_TRACK.match(data, start)
-        rows = _APP_BOX.findall(data, start, end)
         if head is None:
             raise Fallback
-        n_boxes += len(rows)
-        out[(head.group(2).decode(), head.group(3).decode())] = _appearance_table(rows)
-    if n_boxes != data.count(b"<box "):
+        keys.append((head.group(2).decode(), head.group(3).decode()))
+        found = _APP_BOX.findall(data, start, end)
+        rows += found
+        counts.append(len(found))
+    if len(rows) != data.count(b"<box "):
         raise Fallback
+    frames, flags = _appearance_table(rows)
+    bounds = np.cumsum([0] + counts)
+    for key, a, b in zip(keys, bounds[:-1], bounds[1:]):
+        out[key] = frames[a:b], flags[a:b]
     return out
 
 
 def _appearance_table(rows):
-    """``(frames, flags)`` from ``(frame, "phone=.. pose_right=..")`` matches."""
-    frames, flags = zip(*rows) if rows else ((), ())
-    frames = np.fromiter(map(int, frames), dtype=np.int64, count=len(rows))
-    text = np.frombuffer(b"".join(flags), dtype=np.uint8)
-    flags = text.reshape(len(rows), -1)[:, _FLAG_OFFSETS].astype(np.int64) - 48
+    """``(frames, flags)`` of the boxes of a file from their ``_APP_BOX`` matches:
+    the frame number, then text of a fixed length with the flags at fixed places."""
+    lengths = np.fromiter(map(len, rows), dtype=np.int64, count=len(rows))
+    ends = np.cumsum(lengths)
+    buf = np.frombuffer(b"".join(rows), dtype=np.uint8)
+    frames = decimals(buf, ends - lengths, ends - len(_APP_TAIL)).astype(np.int64)
+    flags = buf[ends[:, None] - _FLAG_FROM_END].astype(np.int64) - 48
     return frames, flags
 
 
