@@ -3,6 +3,8 @@
 import numpy as np
 
 TRACK_LABELS = ("pedestrian", "ped")  # "people" (groups) is never loaded
+#: Orientation code (front 0, back 1, left 2, right 3) of pose_back/front/left/right.
+_ORIENTATION = np.array([1, 0, 2, 3])
 
 
 def join(annotations, appearance, attributes, traffic, vehicle, splits):
@@ -54,8 +56,7 @@ def join(annotations, appearance, attributes, traffic, vehicle, splits):
 
 
 def _add_appearance(video, track, frames, table):
-    pos = np.searchsorted(track["frames"], frames)
-    pos = np.clip(pos, 0, len(track["frames"]) - 1)
+    pos = np.minimum(np.searchsorted(track["frames"], frames), len(track["frames"]) - 1)
     if not np.array_equal(track["frames"][pos], frames):
         raise ValueError(f"{video}: appearance frames of {track['ped_id']} fall outside "
                          "its box frames")
@@ -63,7 +64,7 @@ def _add_appearance(video, track, frames, table):
     distraction = np.full(n, -1, dtype=np.int8)
     distraction[pos] = table[:, 0]
     poses = table[:, 1:]  # back, front, left, right
-    code = np.array([1, 0, 2, 3])[np.argmax(poses, axis=1)]
+    code = _ORIENTATION[np.argmax(poses, axis=1)]
     code[poses.sum(axis=1) != 1] = -1
     orientation = np.full(n, -1, dtype=np.int8)
     orientation[pos] = code
@@ -71,6 +72,8 @@ def _add_appearance(video, track, frames, table):
 
 
 def _at(column, frames):
+    if column is not None and len(frames) and frames.max() < len(column):
+        return column[frames]
     out = np.full(len(frames), -1, dtype=np.int8)
     if column is not None:
         inside = frames < len(column)

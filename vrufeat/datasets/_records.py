@@ -17,6 +17,19 @@ def make_tracks(rec, video, gaps):
     (``gaps="interpolate"``).
     """
     frames = rec["frames"]
+    if np.all(np.diff(frames) == 1):  # sorted, without gaps: most tracks
+        runs = [rec]
+    else:
+        runs = _runs(rec, gaps)
+    return [Track(rec["video_id"], rec["ped_id"], r["frames"], r["box"],
+                  image_size=video["image_size"], fps=video.get("fps"),
+                  labels={k: v for k, v in r["labels"].items() if v is not None},
+                  context=r["context"], attributes=rec["attributes"]) for r in runs]
+
+
+def _runs(rec, gaps):
+    """The records of the tracks of ``rec`` sorted, its gaps split or interpolated."""
+    frames = rec["frames"]
     order = np.argsort(frames, kind="stable")
     if np.any(order != np.arange(len(frames))):
         rec = _take(rec, order)
@@ -30,10 +43,7 @@ def make_tracks(rec, video, gaps):
         breaks = np.flatnonzero(np.diff(frames) != 1) + 1
         bounds = np.r_[0, breaks, len(frames)]
         runs = [_take(rec, np.arange(a, b)) for a, b in zip(bounds[:-1], bounds[1:])]
-    return [Track(rec["video_id"], rec["ped_id"], r["frames"], r["box"],
-                  image_size=video["image_size"], fps=video.get("fps"),
-                  labels={k: v for k, v in r["labels"].items() if v is not None},
-                  context=r["context"], attributes=rec["attributes"]) for r in runs]
+    return runs
 
 
 def _take(rec, index):
