@@ -260,16 +260,18 @@ def read_traffic(data, tree=None):
             raise Fallback
         road = re.search(rb"<road_type>([^<]*)</road_type>", data)
         road = road.group(1).decode() if road else ""
+        columns = list(zip(*rows)) or [()] * 5
     else:
-        rows = [tuple(f.get(k) for k in ("id", "ped_crossing", "ped_sign", "stop_sign",
-                                         "traffic_light")) for f in tree.iter("frame")]
+        columns = list(zip(*(tuple(f.get(k) for k in ("id", "ped_crossing", "ped_sign",
+                                                       "stop_sign", "traffic_light"))
+                             for f in tree.iter("frame")))) or [()] * 5
+        columns[4] = [as_bytes(value) for value in columns[4]]
         road = tree.findtext("road_type") or ""
-    ids = np.array([int(r[0]) for r in rows], dtype=np.int64)
+    ids = np.array(list(map(int, columns[0])), dtype=np.int64)
     out = {"road_type": road}
     for j, key in enumerate(("ped_crossing", "ped_sign", "stop_sign"), start=1):
-        out[key] = by_frame(ids, [int(r[j]) for r in rows])
-    out["traffic_light"] = by_frame(ids, codes([as_bytes(r[4]) for r in rows],
-                                                 TRAFFIC_LIGHT, "traffic_light"))
+        out[key] = by_frame(ids, list(map(int, columns[j])))
+    out["traffic_light"] = by_frame(ids, codes(columns[4], TRAFFIC_LIGHT, "traffic_light"))
     return out
 
 
@@ -280,10 +282,12 @@ def read_vehicle(data, tree=None):
         rows = _FRAME_VEHICLE.findall(data)
         if len(rows) != data.count(b"<frame "):
             raise Fallback
+        actions, ids = zip(*rows) if rows else ((), ())
     else:
-        rows = [(f.get("action"), f.get("id")) for f in tree.iter("frame")]
-    ids = np.array([int(r[1]) for r in rows], dtype=np.int64)
-    return by_frame(ids, codes([as_bytes(r[0]) for r in rows], VEHICLE, "vehicle action"))
+        rows = [(as_bytes(f.get("action")), f.get("id")) for f in tree.iter("frame")]
+        actions, ids = zip(*rows) if rows else ((), ())
+    ids = np.array(list(map(int, ids)), dtype=np.int64)
+    return by_frame(ids, codes(actions, VEHICLE, "vehicle action"))
 
 
 #: The reader of each annotation folder.
