@@ -5,8 +5,8 @@ import re
 
 import numpy as np
 
-from ._xml import (Fallback, as_bytes, by_frame, check_closed, chunks, choices, codes,
-                   decimals, parse_xml)
+from ._xml import (Boxes, Fallback, as_bytes, box_run, by_frame, check_closed, chunks,
+                   choices, codes, decimals, parse_xml)
 
 ACTION = {b"standing": 0, b"walking": 1}
 LOOK = {b"not-looking": 0, b"looking": 1}
@@ -17,10 +17,6 @@ VEHICLE = {b"stopped": 0, b"moving_slow": 1, b"moving_fast": 2, b"decelerating":
            b"accelerating": 4}
 INT_ATTRIBUTES = ("crossing", "crossing_point", "decision_point", "group_size", "num_lanes")
 
-_BOX_TAG = (rb'<box frame="[^"<]*" keyframe="\d+" occluded="\d+" outside="\d+" '
-            rb'xbr="[^"<]*" xtl="[^"<]*" ybr="[^"<]*" ytl="[^"<]*">')
-#: Quotes (of the 16 of a box's tag) opening frame, xbr, xtl, ybr and ytl.
-_NUMBER_QUOTES = np.array([0, 8, 10, 12, 14])
 _ATTRIBUTE_NAME = re.compile(rb'<attribute name="([^"]*)">')
 _SIZE = re.compile(rb"<original_size><width>(\d+)</width><height>(\d+)</height>")
 _APP_TRACK = re.compile(rb'id="([^"]*)" label="([^"]*)" old_id="([^"]*)">')
@@ -83,63 +79,37 @@ def read_annotations(data, tree=None):
 
 @functools.lru_cache(maxsize=None)
 def _box_run(names, keep):
-    """Regular expression of the boxes of a track, whose attributes are ``names`` in order.
+    """:func:`~._xml.box_run` of a track's boxes: the first names its ``id`` and
+    ``old_id``, the others repeat them; the labels of ``keep`` must be known values."""
+    def value(name, first):
+        if name in (b"id", b"old_id"):
+            return (f"(?P<{name.decode()}>" + '[^<"]*)' if first
+                    else f"(?P={name.decode()})").encode()
+        if name in keep:
+            return b"(?:" + b"|".join(map(re.escape, _LABEL_CODES[name.decode()])) + b")"
+        return rb'[^<"]*'
 
-    The first box names its ``id`` and ``old_id``, the others repeat them;
-    the labels of ``keep`` must be known values. No number or text holds a
-    quote or a ``<``, so that every box has its quotes and tags at the same
-    places (:func:`_box_columns`).
-    """
-    def box(first):
-        parts = [_BOX_TAG]
-        for name in names:
-            if name in (b"id", b"old_id"):
-                value = f"(?P<{name.decode()}>[^<\"]*)" if first else f"(?P={name.decode()})"
-                value = value.encode()
-            elif name in keep:
-                value = b"(?:" + b"|".join(map(re.escape, _LABEL_CODES[name.decode()])) + b")"
-            else:
-                value = rb'[^<"]*'
-            parts.append(rb'<attribute name="' + re.escape(name) + rb'">' + value +
-                         rb"</attribute>")
-        return b"".join(parts) + b"</box>"
-
-    return re.compile(box(True) + b"(?:" + box(False) + b")*")
+    return box_run(names, value)
 
 
 def _box_columns(buf, tracks):
-    """Add ``frames``, ``box`` and the labels to ``tracks``, read from their quotes and tags.
-
-    Each track's boxes matched :func:`_box_run`, so box ``i`` of a track
-    with ``k`` attributes holds quotes ``(16 + 2k) i ...`` and ``<`` ``(2 +
-    2k) i ...`` of the track's; the numbers and labels of all the boxes of
-    the file are read at once.
-    """
-    quotes, opens = np.flatnonzero(buf == 34), np.flatnonzero(buf == 60)
-    spans = np.array([track.pop("span") for track in tracks])
-    n_names = np.array([len(track["names"]) for track in tracks])
-    first_quote, end_quote = np.searchsorted(quotes, spans.T)
-    counts = (end_quote - first_quote) // (16 + 2 * n_names)
-    of_box = np.repeat(np.arange(len(tracks)), counts)
-    bounds = np.r_[0, np.cumsum(counts)]
-    rank = np.arange(bounds[-1]) - bounds[of_box]
-    quote = first_quote[of_box] + rank * (16 + 2 * n_names)[of_box]
-    tag = np.searchsorted(opens, spans[:, 0])[of_box] + rank * (2 + 2 * n_names)[of_box]
-    values = decimals(buf, quotes[quote[:, None] + _NUMBER_QUOTES].ravel() + 1,
-                      quotes[quote[:, None] + _NUMBER_QUOTES + 1].ravel()).reshape(-1, 5)
-    frames = values[:, 0].astype(np.int64)  # frame xbr xtl ybr ytl
-    box = values[:, [2, 4, 1, 3]].astype(np.float32)
+    """Add ``frames``, ``box`` and the labels to ``tracks``, read from the places of
+    their quotes and tags (:class:`~._xml.Boxes`) all at once."""
+    boxes = Boxes(buf, np.array([track.pop("span") for track in tracks]),
+                  np.array([len(track["names"]) for track in tracks]))
+    values = boxes.numbers(("frame", "xtl", "ytl", "xbr", "ybr"))
+    frames, box = values[:, 0].astype(np.int64), values[:, 1:].astype(np.float32)
+    bounds = boxes.bounds
     for track, a, b in zip(tracks, bounds[:-1], bounds[1:]):
         track["frames"], track["box"] = frames[a:b], box[a:b]
     for name in _BEH_NAMES[2:]:
         column = np.array([track["names"].index(name) if name in track["keep"] else -1
-                           for track in tracks])
-        rows = np.flatnonzero(column[of_box] >= 0)
-        first = tag[rows] + 1 + 2 * column[of_box[rows]]  # <attribute name="NAME">TEXT<
-        codes = choices(buf, opens[first] + 19 + len(name), opens[first + 1],
+                           for track in tracks])[boxes.of_box]
+        rows = np.flatnonzero(column >= 0)
+        codes = choices(buf, *boxes.text(rows, column[rows], name),
                         _LABEL_CODES[name.decode()])
         a = 0
-        for track, n in zip(tracks, counts):
+        for track, n in zip(tracks, np.diff(bounds)):
             if name in track["keep"]:
                 track[name.decode()], a = codes[a:a + n], a + n
     for track in tracks:

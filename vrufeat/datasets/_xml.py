@@ -2,6 +2,7 @@
 
 import functools
 import itertools
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -149,6 +150,96 @@ def _choice_table(items):
     for key, code in items:
         out[len(key), key[0]] = code
     return out
+
+
+#: A CVAT box's opening tag (JAAD's and PIE's); its 16 quotes hold, in pairs, frame,
+#: keyframe, occluded, outside, xbr, xtl, ybr and ytl.
+BOX_TAG = (rb'<box frame="[^"<]*" keyframe="\d+" occluded="\d+" outside="\d+" xbr="[^"<]*" '
+           rb'xtl="[^"<]*" ybr="[^"<]*" ytl="[^"<]*">')
+#: The fields of :data:`BOX_TAG`, each the index of its opening quote.
+BOX_FIELDS = {name: 2 * i for i, name in enumerate(
+    ("frame", "keyframe", "occluded", "outside", "xbr", "xtl", "ybr", "ytl"))}
+
+
+def box_run(names, value, tag=BOX_TAG, space=b""):
+    """Regular expression of one or more CVAT boxes with the attribute elements ``names``.
+
+    Each box is ``tag``, then ``<attribute name="NAME">TEXT</attribute>`` for
+    each of ``names`` in that order, then ``</box>``; ``value(name, first)``
+    is the pattern of a text (``first``: in the first box), ``space`` what
+    may stand between the elements. No pattern may match a quote or a
+    ``<``, so that every box has its quotes and ``<`` where :class:`Boxes`
+    expects them.
+
+    Examples
+    --------
+    >>> from vrufeat.datasets._xml import box_run
+    >>> run = box_run((b"id",), lambda name, first: rb'[^<"]*')
+    >>> box = b'<box frame="0" keyframe="1" occluded="0" outside="0" xbr="2" xtl="1" ybr="2" ytl="1">'
+    >>> bool(run.fullmatch(2 * (box + b'<attribute name="id">a</attribute></box>')))
+    True
+    """
+    def box(first):
+        parts = [tag]
+        for name in names:
+            parts += [space, rb'<attribute name="', re.escape(name), rb'">', value(name, first),
+                      rb"</attribute>"]
+        return b"".join(parts) + space + b"</box>"
+
+    return re.compile(box(True) + b"(?:" + space + box(False) + b")*" + space)
+
+
+class Boxes:
+    """Where the values of the boxes of a file's CVAT tracks are, found all at once.
+
+    Parameters
+    ----------
+    buf : ndarray of uint8
+        The file.
+    spans : ndarray of int, shape (n_tracks, 2)
+        From each track's first box to its end; its boxes matched
+        :func:`box_run`, so box ``i`` of a track with ``k`` attributes holds
+        its quotes ``(16 + 2k) i ..`` and its ``<`` ``(2 + 2k) i ..``.
+    n_names : ndarray of int, shape (n_tracks,)
+        The number ``k`` of attributes of each track's boxes.
+
+    Attributes
+    ----------
+    of_box : ndarray of int
+        The track of each box.
+    bounds : ndarray of int
+        The boxes of track ``t`` are ``bounds[t]:bounds[t + 1]``.
+    """
+
+    def __init__(self, buf, spans, n_names):
+        self.buf = buf
+        self.quotes, self.opens = np.flatnonzero(buf == 34), np.flatnonzero(buf == 60)
+        first_quote, end_quote = np.searchsorted(self.quotes, spans.T)
+        counts = (end_quote - first_quote) // (16 + 2 * n_names)
+        self.of_box = np.repeat(np.arange(len(spans)), counts)
+        self.bounds = np.r_[0, np.cumsum(counts)]
+        rank = np.arange(self.bounds[-1]) - self.bounds[self.of_box]
+        self._quote = first_quote[self.of_box] + rank * (16 + 2 * n_names)[self.of_box]
+        self._open = (np.searchsorted(self.opens, spans[:, 0])[self.of_box]
+                      + rank * (2 + 2 * n_names)[self.of_box])
+
+    def field(self, name):
+        """``(start, end)`` of the value of tag field ``name`` (:data:`BOX_FIELDS`) of
+        every box."""
+        quote = self._quote + BOX_FIELDS[name]
+        return self.quotes[quote] + 1, self.quotes[quote + 1]
+
+    def numbers(self, names):
+        """``(n_boxes, len(names))`` float64 values of the tag fields ``names``."""
+        spans = [self.field(name) for name in names]
+        return decimals(self.buf, np.stack([s for s, _ in spans], 1).ravel(),
+                        np.stack([e for _, e in spans], 1).ravel()).reshape(-1, len(names))
+
+    def text(self, rows, column, name):
+        """``(start, end)`` of the text of attribute ``column`` (per box), named ``name``,
+        of the boxes ``rows``."""
+        first = self._open[rows] + 1 + 2 * column  # <attribute name="NAME">TEXT<
+        return self.opens[first] + 19 + len(name), self.opens[first + 1]
 
 
 def as_bytes(value):
