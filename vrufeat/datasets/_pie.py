@@ -13,8 +13,8 @@ from ._archive import AnnotationFiles
 from ._cache import cached_parse
 from ._parallel import parallel_map
 from ._records import make_tracks
-from ._track import EGO, Track, TrackSet
-from ._xml import Fallback, check_closed, chunks, numbers, parse_xml
+from ._track import EGO, TrackSet
+from ._xml import Boxes, Fallback, box_run, check_closed, chunks, parse_xml
 
 #: The three annotation kinds and the file name ending of each.
 KINDS = {"annotations": "_annt.xml", "annotations_attributes": "_attributes.xml",
@@ -165,8 +165,7 @@ def _track_set(data, split, gaps):
     tracks = []
     for rec in data["tracks"]:
         if rec["video_id"] in videos:
-            tracks.extend(_with_ego(t, rec)
-                          for t in make_tracks(rec, videos[rec["video_id"]], gaps))
+            tracks.extend(make_tracks(rec, videos[rec["video_id"]], gaps))
     return TrackSet(tracks, videos=videos)
 
 
@@ -297,42 +296,83 @@ def _read_annotations(data):
 
 _TASK = re.compile(rb"<task>.*?<size>\s*(\d+)\s*</size>.*?<original_size>\s*<width>\s*(\d+)"
                    rb"\s*</width>\s*<height>\s*(\d+)\s*</height>", re.S)
-_PIE_BOX = re.compile(rb'<box frame="(-?\d+)" keyframe="\d+" occluded="\d+" outside="(\d)" '
-                      rb'xbr="([^"]*)" xtl="([^"]*)" ybr="([^"]*)" ytl="([^"]*)">')
-#: A text with blanks at either end does not match, so that ElementTree strips it.
-_PIE_ATTRIBUTE = re.compile(rb'<attribute name="([^"]*)">((?:[^<\s][^<]*[^<\s]|[^<\s])?)'
-                            rb'</attribute>')
+#: The tag of a PIE box: integer frames, ``outside`` one digit (1: outside the image).
+_PIE_BOX_TAG = (rb'<box frame="-?\d+" keyframe="\d+" occluded="\d+" outside="\d" '
+                rb'xbr="[^"<]*" xtl="[^"<]*" ybr="[^"<]*" ytl="[^"<]*">')
+_ATTRIBUTE_NAME = re.compile(rb'<attribute name="([^"]*)">')
+_BLANKS = np.frombuffer(b" \t\n\r\f\v", dtype=np.uint8)
+
+
+@functools.lru_cache(maxsize=None)
+def _box_run(names):
+    """:func:`~._xml.box_run` of the boxes of a PIE track, blanks between the elements."""
+    return box_run(names, lambda name, first: rb'[^<"]*', _PIE_BOX_TAG, rb"\s*")
 
 
 def _fast_tracks(data):
     """``n_frames, size, tracks`` (see :func:`_columns`) by regular expressions, or
-    :class:`Fallback` where the file departs from the CVAT layout they expect."""
+    :class:`Fallback` where the file departs from the CVAT layout they expect.
+
+    Every box of a track must have the attributes of its first, in order; the
+    numbers and texts of all the boxes of the file are read at once from the
+    places of their quotes and tags (:class:`~._xml.Boxes`).
+    """
     check_closed(data, b"annotations")
     bounds = chunks(data, b"<track ", b"</track>")
     head = _TASK.search(data, 0, bounds[0][0] if bounds else len(data))
     if head is None or b"&" in data:
         raise Fallback
     n_frames, width, height = map(int, head.groups())
-    tracks = []
+    labels, names, spans = [], [], []
     for start, end in bounds:
         label = re.match(rb'[^>]*?label="([^"]*)"', data[start:data.find(b">", start)])
-        boxes = _PIE_BOX.findall(data, start, end)
-        n = len(boxes)
-        if label is None or n == 0 or n != data.count(b"<box ", start, end):
+        first = data.find(b"<box ", start, end)
+        if label is None or first < 0:
             raise Fallback
-        first_end = data.find(b"</box>", start, end)
-        pairs = _PIE_ATTRIBUTE.findall(data, start, end)
-        k = data.count(b"<attribute ", start, first_end)
-        names, texts = zip(*pairs) if len(pairs) == k * n and k else ((), ())
-        if names != names[:k] * n or len(pairs) != data.count(b"<attribute ", start, end):
+        names.append(tuple(_ATTRIBUTE_NAME.findall(data, first,
+                                                   data.find(b"</box>", first, end))))
+        if _box_run(names[-1]).fullmatch(data, first, end) is None:
             raise Fallback
-        frames, outside, xbr, xtl, ybr, ytl = zip(*boxes)
-        texts = b"\0".join(texts).decode("utf-8").split("\0") if texts else []
-        tracks.append(_columns(
-            label.group(1).decode(), numbers([frames], int)[0],
-            np.array(outside) == b"1", numbers([xtl, ytl, xbr, ybr], float).T,
-            {names[j].decode(): texts[j::k] for j in range(k)}))
+        labels.append(label.group(1).decode())
+        spans.append((first, end))
+    if not spans:
+        return n_frames, (width, height), []
+    buf = np.frombuffer(data, dtype=np.uint8)
+    boxes = Boxes(buf, np.array(spans), np.array([len(n) for n in names]))
+    frames = boxes.numbers(("frame",))[:, 0].astype(np.int64)
+    box = boxes.numbers(("xtl", "ytl", "xbr", "ybr"))
+    outside = buf[boxes.field("outside")[0]] == ord("1")
+    texts = {}  # (names, j) -> texts of attribute j of the boxes of tracks with those names
+    for track_names in set(names):
+        rows = np.flatnonzero(np.array([n == track_names for n in names])[boxes.of_box])
+        for j, name in enumerate(track_names):
+            texts[track_names, j] = _strings(buf, *boxes.text(rows, j, name))
+    tracks, seen = [], {}
+    for t, (label, track_names) in enumerate(zip(labels, names)):
+        a, b = boxes.bounds[t], boxes.bounds[t + 1]
+        done = seen.get(track_names, 0)
+        seen[track_names] = done + b - a
+        tracks.append(_columns(label, frames[a:b], outside[a:b], box[a:b],
+                               {name.decode(): texts[track_names, j][done:done + b - a]
+                                for j, name in enumerate(track_names)}))
     return n_frames, (width, height), tracks
+
+
+def _strings(buf, start, end):
+    """The UTF-8 texts ``buf[start:end]`` as an object array of str; a text with blanks
+    at either end is a :class:`Fallback` (ElementTree's reader strips them)."""
+    filled = end > start
+    if np.isin(buf[start[filled]], _BLANKS).any() or np.isin(buf[end[filled] - 1],
+                                                             _BLANKS).any():
+        raise Fallback
+    width = int((end - start).max()) if len(start) else 0
+    column = np.arange(max(width, 1))
+    inside = column < (end - start)[:, None]
+    chars = np.where(inside, buf[np.where(inside, start[:, None] + column, 0)], 0)
+    # Decoded once per distinct text: most repeat from box to box.
+    values, index = np.unique(np.ascontiguousarray(chars).view(f"S{len(column)}").ravel(),
+                              return_inverse=True)
+    return np.array([value.decode() for value in values], dtype=object)[index]
 
 
 def _tree_tracks(data):
@@ -515,14 +555,3 @@ def _at(column, frames):
     inside = frames < len(column)
     out[inside] = column[frames[inside]]
     return out
-
-
-def _with_ego(track, rec):
-    """``track`` (a piece of ``rec`` from ``make_tracks``) with its ego columns."""
-    pos = np.searchsorted(rec["frames"], track.frames)
-    pos = np.clip(pos, 0, len(rec["frames"]) - 1)
-    found = rec["frames"][pos] == track.frames
-    ego = {k: np.where(found, v[pos], np.nan) for k, v in rec["ego"].items()}
-    return Track(track.video_id, track.ped_id, track.frames, track.box,
-                 image_size=track.image_size, labels=track.labels, context=track.context,
-                 attributes=track.attributes, ego=ego, fps=track.fps)

@@ -1,7 +1,6 @@
 """Building blocks of the fast XML readers, with ElementTree as the fallback."""
 
 import functools
-import itertools
 import re
 import xml.etree.ElementTree as ET
 
@@ -55,16 +54,6 @@ def chunks(data, opening, closing):
         bounds.append((start, end))
         start = data.find(opening, end)
     return bounds
-
-
-def numbers(rows, kind):
-    """``(n, k)`` array from ``findall`` tuples of number strings."""
-    try:
-        values = np.fromiter(map(kind, itertools.chain.from_iterable(rows)),
-                             dtype=np.float64 if kind is float else np.int64)
-    except ValueError:
-        raise Fallback from None
-    return values.reshape(len(rows), -1)
 
 
 def codes(values, table, name):
