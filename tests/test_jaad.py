@@ -17,7 +17,7 @@ import pytest
 from joblib import parallel_config
 
 from vrufeat.datasets import fetch_jaad, load_jaad, load_sample
-from vrufeat.datasets import _archive, _jaad_xml, _parallel
+from vrufeat.datasets import _archive, _jaad, _jaad_xml, _parallel, _xml
 from vrufeat.datasets._sample import SAMPLE_PATH
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -165,8 +165,31 @@ def _plain(obj):
     if isinstance(obj, (list, tuple)):
         return [_plain(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return obj.tolist()
+        return str(obj.dtype), obj.tolist()
     return obj
+
+
+def _tree_only(reader, name, data):
+    """:func:`_xml.read_with_fallback` that always takes the ElementTree path."""
+    return reader(data, tree=ET.fromstring(data))
+
+
+def test_fast_path_gives_the_tracks_of_elementtree(sample_folder, monkeypatch):
+    fast = load_jaad(sample_folder, cache=False, n_jobs=1)
+    monkeypatch.setattr(_jaad, "read_with_fallback", _tree_only)
+    assert load_jaad(sample_folder, cache=False, n_jobs=1) == fast
+
+
+def test_fast_readers_agree_with_elementtree_on_the_full_archive(jaad_path):
+    checked = collections.Counter()
+    for name, data in _archive.AnnotationFiles(jaad_path, _jaad.KINDS, "JAAD").files():
+        kind = name.split("/")[0]
+        if name.endswith(".xml") and int(name.split("_")[-1 if kind == "annotations"
+                                                        else -2][:4]) % 25 == 0:
+            fast = _xml.read_with_fallback(_jaad_xml.READERS[kind], name, data)
+            assert _plain(fast) == _plain(_tree_only(_jaad_xml.READERS[kind], name, data)), name
+            checked[kind] += 1
+    assert len(checked) == 5 and min(checked.values()) >= 10
 
 
 def test_reordered_xml_falls_back_to_elementtree(tmp_path, sample_folder):

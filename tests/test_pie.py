@@ -255,7 +255,7 @@ def test_fast_reader_reads_what_elementtree_reads(pie_root, tracks):
         for a, b in zip(fast[2], tree[2]):
             assert a["label"] == b["label"] and a["attrs"].keys() == b["attrs"].keys()
             np.testing.assert_array_equal(a["frames"], b["frames"])
-            np.testing.assert_allclose(a["box"], b["box"])
+            np.testing.assert_array_equal(a["box"], b["box"])
             for name in a["attrs"]:
                 assert a["attrs"][name].tolist() == b["attrs"][name].tolist()
     # Another layout (attributes before the coordinates) falls back to ElementTree.
