@@ -4,12 +4,14 @@ Also load_jaad parsing in its own process (``n_jobs=1``, the default before
 ``n_jobs=None`` took the idle cores), and load_pie's time per MB of XML against
 load_jaad's (both from folders) on the test suite's PIE files with every
 pedestrian copied 60 times (``tests/_pie_files.py``; PIE's annotations are not
-on this machine).
+on this machine). ``--before REF`` adds the same loads by the library of git
+commit ``REF`` (exported to a temporary folder), in the same run.
 
-Usage: python -m benchmarks.bench_loading [--archive PATH] [--repeats N]
+Usage: python -m benchmarks.bench_loading [--archive PATH] [--repeats N] [--before REF]
 """
 
 import argparse
+import io
 import json
 import os
 import subprocess
@@ -24,27 +26,40 @@ from benchmarks._report import markdown_table, write_results, write_section
 
 CHILD = """
 import json, resource, sys, time
+if sys.argv[5]:
+    sys.path.insert(0, sys.argv[5])  # the library of another commit
 from vrufeat import datasets
 n_jobs = None if sys.argv[3] == "None" else int(sys.argv[3])
-t = time.perf_counter()
+t, cpu = time.perf_counter(), time.process_time()
 tracks = getattr(datasets, sys.argv[4])(sys.argv[1], cache=sys.argv[2] == "1", n_jobs=n_jobs)
-wall = time.perf_counter() - t
-print(json.dumps({"wall_s": wall, "peak_mb": resource.getrusage(
+wall, cpu = time.perf_counter() - t, time.process_time() - cpu
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_mb": resource.getrusage(
     resource.RUSAGE_SELF).ru_maxrss / 1024, "tracks": len(tracks)}))
 """
 
 
 def _xz(path):
-    t = time.perf_counter()
+    """Wall and user CPU seconds of ``xz -dc path`` to /dev/null."""
+    t, user = time.perf_counter(), os.times().children_user
     subprocess.run(["xz", "-dc", str(path)], stdout=subprocess.DEVNULL, check=True)
-    return time.perf_counter() - t
+    return time.perf_counter() - t, os.times().children_user - user
 
 
-def _load(path, cache, env, n_jobs=None, loader="load_jaad"):
+def _load(path, cache, env, n_jobs=None, loader="load_jaad", code=""):
     out = subprocess.run([sys.executable, "-c", CHILD, str(path), "1" if cache else "0",
-                          str(n_jobs), loader], capture_output=True, text=True, env=env,
-                         check=True)
+                          str(n_jobs), loader, str(code)], capture_output=True, text=True,
+                         env=env, check=True)
     return json.loads(out.stdout)
+
+
+def export_library(ref, folder):
+    """``vrufeat/`` of git commit ``ref`` written under ``folder``; returns ``folder``."""
+    root = Path(__file__).resolve().parents[1]
+    archive = subprocess.run(["git", "archive", ref, "vrufeat"], cwd=root, check=True,
+                             capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(folder, filter="data")
+    return folder
 
 
 def _megabytes(folder):
@@ -64,14 +79,20 @@ def write_scaled_pie(root, copies=60):
         _pie_files.PEDESTRIANS[:] = original
 
 
-def per_mb_rows(jaad_folder, pie_folder, repeats, env):
-    """Cold load time per MB of XML of JAAD and PIE folders, in turn."""
+def per_mb_rows(jaad_folder, pie_folder, repeats, env, code="", label=""):
+    """Cold load time per MB of XML of JAAD and PIE folders, alternating (by the library
+    in ``code``, this one if empty)."""
+    loads = (("JAAD (folder)", "load_jaad", jaad_folder),
+             ("PIE (scaled test files)", "load_pie", pie_folder))
+    times = {name: [] for name, _, _ in loads}
+    for _ in range(repeats):  # in turn, so that both see the same load
+        for name, loader, folder in loads:
+            times[name].append(_load(folder, False, env, loader=loader, code=code)["wall_s"])
     rows = []
-    for name, loader, folder in (("JAAD (folder)", "load_jaad", jaad_folder),
-                                 ("PIE (scaled test files)", "load_pie", pie_folder)):
-        cold = min(_load(folder, False, env, loader=loader)["wall_s"] for _ in range(repeats))
+    for name, _, folder in loads:
         mb = _megabytes(folder)
-        rows.append({"data": name, "xml_mb": mb, "cold_s": cold, "s_per_mb": cold / mb})
+        rows.append({"data": name + label, "xml_mb": mb, "cold_s": min(times[name]),
+                     "s_per_mb": min(times[name]) / mb})
     for row in rows:
         row["vs_jaad"] = row["s_per_mb"] / rows[0]["s_per_mb"]
     return rows
@@ -89,6 +110,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--archive", type=Path, default=JAAD_ARCHIVE)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--before", metavar="REF",
+                        help="also time the library of this git commit, in the same run")
     args = parser.parse_args()
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
@@ -96,45 +119,65 @@ def main():
         folder = Path(tmp) / "data"
         with tarfile.open(args.archive) as archive:
             archive.extractall(folder, filter="data")
+        code = str(export_library(args.before, Path(tmp) / "before")) if args.before else ""
         rows = []
-        inputs = (("archive (.tar.xz)", args.archive, None), ("folder", folder / "JAAD", None),
-                  ("archive (.tar.xz), n_jobs=1 (the default before)", args.archive, 1))
-        for name, source, n_jobs in inputs:
+        inputs = [("archive (.tar.xz)", args.archive, None, ""),
+                  ("folder", folder / "JAAD", None, ""),
+                  ("archive (.tar.xz), n_jobs=1 (the default before)", args.archive, 1, "")]
+        if args.before:
+            inputs.append((f"archive (.tar.xz), before ({args.before})", args.archive, None,
+                           code))
+        for name, source, n_jobs, library in inputs:
             load_before = os.getloadavg()[0]
+            # Its own cache: the entries of two libraries share their key.
+            run_env = dict(env, VRUFEAT_CACHE=str(Path(tmp) / ("cache-before" if library
+                                                                else "cache")))
             xz, cold = [], []
             for _ in range(args.repeats):  # in turn, so that both see the same load
                 xz.append(_xz(args.archive))
-                cold.append(_load(source, False, env, n_jobs))
-            _load(source, True, env)  # fills the cache
-            cached = [_load(source, True, env) for _ in range(args.repeats)]
-            best_xz = min(xz)
+                cold.append(_load(source, False, run_env, n_jobs, code=library))
+            _load(source, True, run_env, code=library)  # fills the cache
+            cached = [_load(source, True, run_env, code=library) for _ in range(args.repeats)]
+            best_xz = min(wall for wall, _ in xz)
             best_cold = min(c["wall_s"] for c in cold)
+            best_cpu = min(c["cpu_s"] for c in cold)
+            xz_user = min(user for _, user in xz)
             rows.append({
                 "input": name, "xz_s": best_xz, "cold_s": best_cold,
-                "cold_over_xz": best_cold / best_xz,
+                "cold_over_xz": best_cold / best_xz, "xz_user_s": xz_user,
+                "cold_cpu_s": best_cpu, "cpu_over_xz_user": best_cpu / xz_user,
                 "cached_s": min(c["wall_s"] for c in cached),
                 "peak_mb": max(c["peak_mb"] for c in cold + cached),
                 "tracks": cold[0]["tracks"], "load_average": load_before})
-        per_mb = per_mb_rows(folder / "JAAD", write_scaled_pie(Path(tmp) / "pie"),
-                             args.repeats, env)
+        pie_folder = write_scaled_pie(Path(tmp) / "pie")
+        per_mb = per_mb_rows(folder / "JAAD", pie_folder, args.repeats, env)
+        if args.before:
+            per_mb += per_mb_rows(folder / "JAAD", pie_folder, args.repeats, env, code,
+                                  f", before ({args.before})")
         idle_mb = _baseline_python_peak(env)
     wall = time.perf_counter() - start
     write_results("loading", {"rows": rows, "per_mb": per_mb, "python_import_peak_mb": idle_mb,
                               "repeats": args.repeats,
                               "targets": {"cold_over_xz": 8.0, "cached_s": 1.0,
                                           "peak_mb": 600, "pie_vs_jaad": 2.0}})
-    table = markdown_table(rows, ["input", "xz_s", "cold_s", "cold_over_xz", "cached_s",
-                                  "peak_mb", "tracks", "load_average"],
+    table = markdown_table(rows, ["input", "xz_s", "cold_s", "cold_over_xz", "xz_user_s",
+                                  "cold_cpu_s", "cpu_over_xz_user", "cached_s", "peak_mb",
+                                  "tracks", "load_average"],
                            {"xz_s": "{:.2f}", "cold_s": "{:.2f}", "cold_over_xz": "{:.1f}x",
-                            "cached_s": "{:.3f}", "peak_mb": "{:.0f}",
-                            "load_average": "{:.1f}"})
+                            "xz_user_s": "{:.2f}", "cold_cpu_s": "{:.2f}",
+                            "cpu_over_xz_user": "{:.1f}x", "cached_s": "{:.3f}",
+                            "peak_mb": "{:.0f}", "load_average": "{:.1f}"})
     pie = markdown_table(per_mb, ["data", "xml_mb", "cold_s", "s_per_mb", "vs_jaad"],
                          {"xml_mb": "{:.1f}", "cold_s": "{:.2f}", "s_per_mb": "{:.4f}",
                           "vs_jaad": "{:.2f}x"})
     notes = (f"Best of {args.repeats} runs, each in a fresh process. `xz_s`: `xz -dc` of the "
              "same archive to /dev/null, measured in the same run, alternating with the "
              "loads (the baseline). `cold_s`: load_jaad(cache=False), default arguments "
-             "unless the row says; `cached_s`: repeat load through the content-"
+             "unless the row says; `cold_cpu_s`: the CPU time of the loading process "
+             "during that load (`time.process_time`: not the xz program it starts, nor "
+             "forked parsers), against `xz_user_s`, the user CPU time of `xz -dc` (both "
+             "less sensitive to the machine's load than wall times); a `before` row runs "
+             "the library of that commit; `cached_s`: repeat load through the content-"
              f"keyed cache; `peak_mb`: peak RSS of the loading process (an idle Python that "
              f"imports vrufeat peaks at {idle_mb:.0f} MB); `load_average`: the machine's "
              "(shared) before the row. Targets: cold <= 8x xz, cached <= 1 s, peak < 600 MB."

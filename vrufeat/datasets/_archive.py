@@ -10,6 +10,9 @@ import zipfile
 from pathlib import Path
 
 _BUFFER = 1 << 20
+#: Block size of tarfile's stream reader, which copies its whole block on every read
+#: (each member's header and data): 16 KiB costs half the CPU time of 1 MiB.
+_TAR_BLOCK = 1 << 14
 
 
 class AnnotationFiles:
@@ -110,7 +113,7 @@ class AnnotationFiles:
         proc = subprocess.Popen([xz, "-dc", str(self.path)], stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, bufsize=_BUFFER) if xz else None
         try:
-            with (tarfile.open(fileobj=proc.stdout, mode="r|", bufsize=_BUFFER) if proc
+            with (tarfile.open(fileobj=proc.stdout, mode="r|", bufsize=_TAR_BLOCK) if proc
                   else tarfile.open(self.path, "r:*")) as archive:
                 for member in archive:
                     name = self._relative(member.name) if member.isfile() else None

@@ -182,10 +182,10 @@ def read_appearance(data, tree=None):
             raise Fallback
         keys.append((head.group(2).decode(), head.group(3).decode()))
         found = _APP_BOX.findall(data, start, end)
+        if len(found) != data.count(b"<", start, end):  # each box matched, and nothing else
+            raise Fallback
         rows += found
         counts.append(len(found))
-    if len(rows) != data.count(b"<box "):
-        raise Fallback
     frames, flags = _appearance_table(rows)
     bounds = np.cumsum([0] + counts)
     for key, a, b in zip(keys, bounds[:-1], bounds[1:]):
