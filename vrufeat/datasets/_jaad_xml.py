@@ -62,11 +62,12 @@ def read_annotations(data, tree=None):
     for start, end in bounds:
         label = data[start:data.index(b'"', start)].decode()
         first = data.find(b"<box ", start, end)
+        if first < 0:
+            raise Fallback
         names = tuple(_ATTRIBUTE_NAME.findall(data, first, data.find(b"</box>", first, end)))
         keep = _BEH_NAMES if label == "pedestrian" else _NAMES
-        if first < 0 or any(names.count(name) != 1 for name in keep):
-            raise Fallback
-        match = _box_run(names, keep).fullmatch(data, first, end)
+        match = (None if any(names.count(name) != 1 for name in keep)
+                 else _box_run(names, keep).fullmatch(data, first, end))
         if match is None:
             raise Fallback
         tracks.append({"label": label, "ped_id": match["id"].decode(),
@@ -106,12 +107,12 @@ def _box_columns(buf, tracks):
         column = np.array([track["names"].index(name) if name in track["keep"] else -1
                            for track in tracks])[boxes.of_box]
         rows = np.flatnonzero(column >= 0)
-        codes = choices(buf, *boxes.text(rows, column[rows], name),
-                        _LABEL_CODES[name.decode()])
+        labels = choices(buf, *boxes.text(rows, column[rows], name),
+                         _LABEL_CODES[name.decode()])
         a = 0
         for track, n in zip(tracks, np.diff(bounds)):
             if name in track["keep"]:
-                track[name.decode()], a = codes[a:a + n], a + n
+                track[name.decode()], a = labels[a:a + n], a + n
     for track in tracks:
         del track["names"], track["keep"]
 

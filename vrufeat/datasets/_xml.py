@@ -89,23 +89,23 @@ def decimals(buf, start, end):
         return np.zeros(0)
     if length.min() < 1 or length.max() > 17:
         raise Fallback
-    value = np.zeros(len(start), dtype=np.int64)
-    n_digits, n_decimals, n_dots = (np.zeros(len(start), dtype=np.int64) for _ in range(3))
+    value, dot_at, n_dots, n_valid = (np.zeros(len(start), dtype=np.int64) for _ in range(4))
     negative = buf[start] == 45
-    bad = np.zeros(len(start), dtype=bool)
+    last = len(buf) - 1
     for column in range(int(length.max())):  # Horner's scheme, one character at a time
         inside = column < length
-        char = buf[np.where(inside, start + column, 0)]
+        char = buf[np.minimum(start + column, last)]
         digit = inside & (char - 48 < 10)
         dot = inside & (char == 46)
         value = np.where(digit, value * 10 + (char - 48), value)
-        n_digits += digit
-        n_decimals += digit & (n_dots > 0)
+        dot_at = np.where(dot, column, dot_at)
         n_dots += dot
-        bad |= inside & ~digit & ~dot & (~negative if column == 0 else True)
-    if bad.any() or n_dots.max() > 1 or n_digits.min() < 1 or n_digits.max() > 15:
+        n_valid += digit | dot
+    n_digits = length - n_dots - negative
+    if (np.any(n_valid + negative != length) or n_dots.max() > 1 or n_digits.min() < 1
+            or n_digits.max() > 15):
         raise Fallback
-    value = value / _POWERS_OF_TEN[n_decimals]
+    value = value / _POWERS_OF_TEN[np.where(n_dots > 0, length - 1 - dot_at, 0)]
     return np.where(negative, -value, value)
 
 
