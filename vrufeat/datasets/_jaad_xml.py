@@ -17,6 +17,7 @@ VEHICLE = {b"stopped": 0, b"moving_slow": 1, b"moving_fast": 2, b"decelerating":
            b"accelerating": 4}
 INT_ATTRIBUTES = ("crossing", "crossing_point", "decision_point", "group_size", "num_lanes")
 
+_TRACK = b'<track label="'
 _ATTRIBUTE_NAME = re.compile(rb'<attribute name="([^"]*)">')
 _SIZE = re.compile(rb"<original_size><width>(\d+)</width><height>(\d+)</height>")
 _APP_TRACK = re.compile(rb'id="([^"]*)" label="([^"]*)" old_id="([^"]*)">')
@@ -53,26 +54,29 @@ def read_annotations(data, tree=None):
     if tree is not None:
         return _annotations_from_tree(tree)
     check_closed(data, b"annotations")
-    bounds = chunks(data, b'<track label="', b"</track>")
-    size = _SIZE.search(data, 0, bounds[0][0] if bounds else len(data))
-    if size is None or not bounds or b"&" in data:  # ElementTree decodes entities
+    start = data.find(_TRACK)
+    size = _SIZE.search(data, 0, start if start >= 0 else len(data))
+    if size is None or start < 0 or b"&" in data:  # ElementTree decodes entities
         raise Fallback
-    meta = _video_meta(data[:bounds[0][0]].decode("utf-8", "replace"))
+    meta = _video_meta(data[:start].decode("utf-8", "replace"))
     tracks = []
-    for start, end in bounds:
+    while start >= 0:
+        start += len(_TRACK)
         label = data[start:data.index(b'"', start)].decode()
-        first = data.find(b"<box ", start, end)
-        if first < 0:
+        first = data.index(b">", start) + 1
+        if not data.startswith(b"<box ", first):
             raise Fallback
-        names = tuple(_ATTRIBUTE_NAME.findall(data, first, data.find(b"</box>", first, end)))
+        names = tuple(_ATTRIBUTE_NAME.findall(data, first, data.find(b"</box>", first)))
         keep = _BEH_NAMES if label == "pedestrian" else _NAMES
+        # The boxes run up to the track's end (no need to look for it first).
         match = (None if any(names.count(name) != 1 for name in keep)
-                 else _box_run(names, keep).fullmatch(data, first, end))
-        if match is None:
+                 else _box_run(names, keep).match(data, first))
+        if match is None or not data.startswith(b"</track>", match.end()):
             raise Fallback
         tracks.append({"label": label, "ped_id": match["id"].decode(),
-                       "old_id": match["old_id"].decode(), "span": (first, end),
+                       "old_id": match["old_id"].decode(), "span": match.span(),
                        "names": names, "keep": keep})
+        start = data.find(_TRACK, match.end())
     _box_columns(np.frombuffer(data, dtype=np.uint8), tracks)
     return {"size": (int(size.group(1)), int(size.group(2))), "meta": meta,
             "tracks": tracks}
