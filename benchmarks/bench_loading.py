@@ -123,7 +123,7 @@ def main():
         rows = []
         inputs = [("archive (.tar.xz)", args.archive, None, ""),
                   ("folder", folder / "JAAD", None, ""),
-                  ("archive (.tar.xz), n_jobs=1 (the default before)", args.archive, 1, "")]
+                  ("archive (.tar.xz), n_jobs=1 (in this process)", args.archive, 1, "")]
         if args.before:
             inputs.append((f"archive (.tar.xz), before ({args.before})", args.archive, None,
                            code))
