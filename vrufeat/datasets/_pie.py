@@ -365,14 +365,16 @@ def _strings(buf, start, end):
     if np.isin(buf[start[filled]], _BLANKS).any() or np.isin(buf[end[filled] - 1],
                                                              _BLANKS).any():
         raise Fallback
-    width = int((end - start).max()) if len(start) else 0
-    column = np.arange(max(width, 1))
+    if not len(start):
+        return np.empty(0, dtype=object)
+    column = np.arange(max(int((end - start).max()), 1))
     inside = column < (end - start)[:, None]
     chars = np.where(inside, buf[np.where(inside, start[:, None] + column, 0)], 0)
-    # Decoded once per distinct text: most repeat from box to box.
-    values, index = np.unique(np.ascontiguousarray(chars).view(f"S{len(column)}").ravel(),
-                              return_inverse=True)
-    return np.array([value.decode() for value in values], dtype=object)[index]
+    # Decoded once per run of equal texts: a box mostly repeats the one before.
+    runs = np.flatnonzero(np.r_[True, np.any(chars[1:] != chars[:-1], axis=1)])
+    texts = np.ascontiguousarray(chars[runs]).view(f"S{len(column)}").ravel()
+    return np.repeat(np.array([text.decode() for text in texts], dtype=object),
+                     np.diff(np.r_[runs, len(chars)]))
 
 
 def _tree_tracks(data):
