@@ -198,6 +198,20 @@ class Boxes:
         The track of each box.
     bounds : ndarray of int
         The boxes of track ``t`` are ``bounds[t]:bounds[t + 1]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from vrufeat.datasets._xml import Boxes
+    >>> data = 2 * (b'<box frame="7" keyframe="1" occluded="0" outside="0" xbr="9.5" '
+    ...             b'xtl="1" ybr="4" ytl="2"><attribute name="id">a</attribute></box>')
+    >>> boxes = Boxes(np.frombuffer(data, dtype=np.uint8), np.array([[0, len(data)]]),
+    ...               np.array([1]))
+    >>> boxes.numbers(("frame", "xbr")).tolist()
+    [[7.0, 9.5], [7.0, 9.5]]
+    >>> start, end = boxes.text(np.arange(2), np.zeros(2, dtype=int), b"id")
+    >>> [data[a:b] for a, b in zip(start, end)]
+    [b'a', b'a']
     """
 
     def __init__(self, buf, spans, n_names):
