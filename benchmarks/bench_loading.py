@@ -10,7 +10,6 @@ commit ``REF`` (exported to a temporary folder), in the same run.
 Usage: python -m benchmarks.bench_loading [--archive PATH] [--repeats N] [--before REF]
 """
 
-import argparse
 import io
 import json
 import os
@@ -22,6 +21,7 @@ import time
 from pathlib import Path
 
 from benchmarks._common import JAAD_ARCHIVE
+from benchmarks._common import parser as bench_parser
 from benchmarks._report import markdown_table, write_results, write_section
 
 CHILD = """
@@ -107,12 +107,14 @@ def _baseline_python_peak(env):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = bench_parser(__doc__, quick="one repeat, printed, nothing recorded")
     parser.add_argument("--archive", type=Path, default=JAAD_ARCHIVE)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--before", metavar="REF",
                         help="also time the library of this git commit, in the same run")
     args = parser.parse_args()
+    if args.quick:
+        args.repeats = 1
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, VRUFEAT_CACHE=str(Path(tmp) / "cache"))
@@ -156,6 +158,9 @@ def main():
                                   f", before ({args.before})")
         idle_mb = _baseline_python_peak(env)
     wall = time.perf_counter() - start
+    if args.quick:
+        print(rows, per_mb)
+        return
     write_results("loading", {"rows": rows, "per_mb": per_mb, "python_import_peak_mb": idle_mb,
                               "repeats": args.repeats,
                               "targets": {"cold_over_xz": 8.0, "cached_s": 1.0,
