@@ -27,6 +27,12 @@ def _pooled_boxes():
                          HistGradientBoostingClassifier(random_state=0))
 
 
+def _gait_resnet(max_epochs=30, random_state=0):
+    return make_pipeline(BoxFeatures(), GaitClassifier(
+        max_epochs=max_epochs, lr=1e-3, width=32, class_weight="balanced",
+        random_state=random_state))
+
+
 def demo_vrunet(max_epochs=30, random_state=0):
     """The demo's VRUNetEstimator on boxes, at its documented CPU settings (unfitted).
 
@@ -37,19 +43,23 @@ def demo_vrunet(max_epochs=30, random_state=0):
     ('box',)
     """
     # The documented CPU settings: narrower layers and a larger learning rate
-    # than the paper's table, so that the demo trains in a minute. Chosen by
+    # than the paper's table, so that the demo trains in half a minute. Chosen by
     # grouped 3-fold CV over the train videos (benchmarks.demo_vrunet_cv):
     # JAAD's context is nearly constant within a video, so with 16 train
     # videos its branch learns the videos; mirroring
     # (probably by hiding the side of the road) and balanced class weights cost
     # crossing AP; the "mlp" decoder trains the path in 30 epochs where the LSTM
-    # decoder does not. Gait stays below gradient boosting in that CV, crossing
-    # on the test videos, and a second seed moves every figure as much as the
-    # settings do (benchmarks/RESULTS.md, demo_vrunet_cv).
+    # decoder does not. The heads read the box features' statistics over the
+    # window (box_stats), from which a linear model reads gait and crossing,
+    # and a cosine schedule ends training at a small learning rate, where the
+    # plateau schedule left the held-out APs jumping from epoch to epoch (seed 0,
+    # one fold's crossing AP at epochs 40, 45, 50, 55: 0.75, 0.51, 0.49, 0.71);
+    # widths of 32 then did as well as 64. Gait stays below
+    # gradient boosting and GaitClassifier (benchmarks/RESULTS.md, demo_vrunet_cv).
     return VRUNetEstimator(modalities=("box",), max_epochs=max_epochs, lr=3e-3,
-                           filters=64, hidden=64, dropout=0.5, flip=False,
-                           flip_average=False, traj_decoder="mlp",
-                           random_state=random_state)
+                           lr_schedule="cosine", filters=32, hidden=32, dropout=0.5,
+                           box_stats=True, flip=False, flip_average=False,
+                           traj_decoder="mlp", random_state=random_state)
 
 
 def run(stride=5, max_epochs=30, random_state=0):
@@ -88,10 +98,8 @@ def run(stride=5, max_epochs=30, random_state=0):
         Xte, yte = test.X[known_test], test.y[task][known_test]
         models = [("pooled boxes + gradient boosting", _pooled_boxes())]
         if task == "gait":
-            models.append(("GaitClassifier (ResNet-10)", make_pipeline(
-                BoxFeatures(), GaitClassifier(max_epochs=max_epochs, lr=1e-3, width=32,
-                                              class_weight="balanced",
-                                              random_state=random_state))))
+            models.append(("GaitClassifier (ResNet-10)",
+                           _gait_resnet(max_epochs, random_state)))
         for name, model in models:
             model.fit(Xtr, ytr)
             ap = task_average_precision(task, yte, model.predict_proba(Xte))

@@ -191,6 +191,17 @@ class VRUNetEstimator(BaseNetEstimator):
         train videos gave an MSE_1.5 of 842 with the last frame's place and
         881 with every frame's (``benchmarks/jaad_trajectory_cv.py``, seed 0;
         seed 1: 845 and 856).
+    box_stats : bool, default=False
+        Also feed the task heads and the trajectory decoder the batch-normalised
+        mean, standard deviation, minimum, maximum and mean first difference
+        over the window of every standardised box feature, beside the box
+        encoder's output (as :class:`~estimators.GaitClassifier`'s
+        ``input_stats``). On the JAAD sample's boxes the spread over time of
+        the frame differences (the box edges' jitter of a walking person)
+        tells walking and crossing pedestrians apart, and the demo's small
+        network trained on 16 videos reads crossing from these statistics
+        where without them it stays near chance
+        (``benchmarks/demo_vrunet_cv.py``).
     dropout : float, default=0.0
         Dropout in the fully connected layers.
     image_size : tuple of int, default=(1920, 1080)
@@ -330,6 +341,7 @@ class VRUNetEstimator(BaseNetEstimator):
         "traj_decoder": [StrOptions({"lstm", "mlp"})],
         "traj_hidden": [Interval(Integral, 1, None, closed="left")],
         "box_place": [StrOptions({"every", "last"})],
+        "box_stats": ["boolean"],
         "dropout": [Interval(Real, 0, 1, closed="left")],
         "image_size": [tuple, list],
         "context_dropout": [Interval(Real, 0, 1, closed="left")],
@@ -347,7 +359,8 @@ class VRUNetEstimator(BaseNetEstimator):
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), scene_label_map="cityscapes",
                  context_columns=None, context_hidden=64, ego_speed=False, head_hidden=128,
-                 traj_decoder="lstm", traj_hidden=256, box_place="every", dropout=0.0,
+                 traj_decoder="lstm", traj_hidden=256, box_place="every", box_stats=False,
+                 dropout=0.0,
                  image_size=(1920, 1080), context_dropout=0.1, flip=True, flip_average=True,
                  early_stopping=False, validation_fraction=0.1, patience=10,
                  checkpoint_dir=None, inference_dtype="float32", device="cpu",
@@ -380,6 +393,7 @@ class VRUNetEstimator(BaseNetEstimator):
         self.traj_decoder = traj_decoder
         self.traj_hidden = traj_hidden
         self.box_place = box_place
+        self.box_stats = box_stats
         self.dropout = dropout
         self.image_size = image_size
         self.context_dropout = context_dropout
@@ -664,6 +678,7 @@ class VRUNetEstimator(BaseNetEstimator):
             head_hidden=self.head_hidden, traj_decoder=self.traj_decoder,
             traj_hidden=self.traj_hidden, obs_len=self.obs_len_, dropout=self.dropout,
             flip=self.flip, flip_average=self.flip_average, box_place=self.box_place,
+            box_stats=self.box_stats,
             mirror_classes=tuple(tuple(FLIP_ORIENTATION.tolist()) if t == "orientation"
                                  else None for t in self.tasks_))
 

@@ -26,7 +26,8 @@ def windows():
     dict(modalities=("pose", "scene"), traj_target="centre"),
     dict(modalities=("box", "context"), tasks=()),
     dict(modalities=("box", "context"), traj_decoder="mlp", traj_hidden=8),
-], ids=["all", "no-box-centre", "trajectory-only", "mlp-decoder"])
+    dict(modalities=("box",), box_stats=True),
+], ids=["all", "no-box-centre", "trajectory-only", "mlp-decoder", "box-stats"])
 def test_onnx_predictions_match_torch(windows, tmp_path, settings):
     net = VRUNetEstimator(**TINY, **settings).fit(windows.X, windows.y)
     path = net.export_onnx(tmp_path / "vrunet.onnx")

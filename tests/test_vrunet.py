@@ -15,6 +15,7 @@ from estimators import ConstantVelocity, VRUNetEstimator
 from estimators.trajectory import poly3_smooth
 from estimators.vrunet import bfloat16_runs_on
 from estimators.nn.mirror import mirror_pose, mirror_trajectory
+from estimators.nn.resnet1d import temporal_stats
 from estimators.nn.vrunet import VRUNetLoss, VRUNetModule
 from estimators._vrunet_data import (VRUNetDataset, _distinct_windows, pose_features,
                                      pose_standardisation, standardise_pose)
@@ -363,6 +364,33 @@ def test_box_place_last_hides_the_earlier_places_from_the_box_encoder(decoder):
 def test_estimator_passes_box_place_to_its_module(windows):
     est = VRUNetEstimator(modalities=("box",), box_place="last", **TINY)
     assert est.fit(windows.X, windows.y).net_.module_.box_place == "last"
+
+
+@pytest.mark.parametrize("decoder", ["lstm", "mlp"])
+def test_box_stats_reach_the_heads_beside_the_box_encoding(decoder):
+    """With box_stats every head reads the box encoding, then the batch-normalised
+    statistics over time of the 12 box features (5 statistics each)."""
+    inputs = {k: v for k, v in _module_inputs().items() if k in ("box", "traj_scale")}
+    torch.manual_seed(0)
+    net = VRUNetModule(("box",), filters=4, hidden=8, head_hidden=4, horizon=5,
+                       traj_decoder=decoder, traj_hidden=8, obs_len=9, box_stats=True)
+    net(**inputs)  # one training pass: the batch norm's running statistics move
+    net.eval()
+    seen = []
+    net.heads[0].register_forward_hook(lambda module, args, out: seen.append(args[0]))
+    with torch.no_grad():
+        net(**inputs)
+        expected = net.box_stats(temporal_stats(inputs["box"]))
+    assert seen[0].shape == (6, 8 + 5 * 12)
+    torch.testing.assert_close(seen[0][:, 8:], expected)
+    assert VRUNetModule(("box",), filters=4, hidden=8).heads[0][0].in_features == 8
+
+
+def test_estimator_passes_box_stats_to_its_module(windows):
+    est = VRUNetEstimator(modalities=("box",), box_stats=True, **TINY)
+    module = est.fit(windows.X, windows.y).net_.module_
+    assert isinstance(module.box_stats, torch.nn.BatchNorm1d)
+    assert est.predict_proba(windows.X)[0].shape == (len(windows), 2)
 
 
 def test_mlp_decoder_learns_the_motion_better_than_constant_velocity():

@@ -9,6 +9,27 @@ from torch import nn
 STATS = ("mean", "std", "min", "max", "diff_mean")
 
 
+def temporal_stats(x):
+    """The ``STATS`` over time of every feature of ``x (batch, T, F)``: ``(batch, 5 F)``.
+
+    Statistic-major (every feature's mean, then every feature's standard
+    deviation, ...), as ``vrufeat.temporal.TemporalPooling`` lays them out.
+
+    Examples
+    --------
+    >>> import torch
+    >>> from estimators.nn.resnet1d import temporal_stats
+    >>> temporal_stats(torch.tensor([[[0.0], [1.0], [5.0]]])).tolist()  # mean std min max diff
+    [[2.0, 2.1602468490600586, 0.0, 5.0, 2.5]]
+    """
+    # The mean first difference telescopes to (last - first) / (T - 1); so written, it
+    # exports to ONNX, which has no operator for torch.diff.
+    diff = ((x[:, -1] - x[:, 0]) / (x.shape[1] - 1) if x.shape[1] > 1
+            else torch.zeros_like(x[:, 0]))
+    return torch.cat([x.mean(dim=1), x.std(dim=1, correction=0), x.amin(dim=1),
+                      x.amax(dim=1), diff], dim=1)
+
+
 class BasicBlock1d(nn.Module):
     """Two 3-wide convolutions with batch norm and a residual connection.
 
@@ -211,9 +232,7 @@ class ResNet1d(nn.Module):
 
     def pooled_stats(self, x):
         """The ``STATS`` of every feature of ``(batch, T, F)``, unnormalised: ``(batch, 5 F)``."""
-        diff = x.diff(dim=1).mean(dim=1) if x.shape[1] > 1 else torch.zeros_like(x[:, 0])
-        return torch.cat([x.mean(dim=1), x.std(dim=1, correction=0), x.amin(dim=1),
-                          x.amax(dim=1), diff], dim=1)
+        return temporal_stats(x)
 
     def embed(self, x):
         """The features each head sees for input ``(batch, T, F)``, and the statistics.

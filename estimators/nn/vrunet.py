@@ -4,7 +4,7 @@ import torch
 from torch import nn
 
 from .mirror import mirror_box_features, mirror_pose, mirror_trajectory
-from .resnet1d import MultiTaskCrossEntropy
+from .resnet1d import STATS, MultiTaskCrossEntropy, temporal_stats
 
 #: Input modalities of VRUNet, in the order their encodings are fused.
 MODALITIES = ("pose", "box", "scene", "context")
@@ -197,6 +197,9 @@ class VRUNetModule(nn.Module):
         Frames whose place in the image the box encoder reads: every frame
         (the paper's input), or the last only (the places of the earlier
         frames zeroed, their motion features kept).
+    box_stats : bool, default=False
+        Fuse the batch-normalised statistics over time of the box input
+        (:func:`~estimators.nn.resnet1d.temporal_stats`) with the encodings.
     context_features : int, default=0
         Values per frame of the context input (used when "context" is a
         modality).
@@ -262,7 +265,8 @@ class VRUNetModule(nn.Module):
                  scene_size=(90, 160), scene_filters=(256, 256, 512, 512),
                  scene_fc=(1024, 1024, 256, 256), context_hidden=64, head_hidden=128,
                  traj_decoder="lstm", traj_hidden=256, obs_len=None, dropout=0.0,
-                 flip=False, flip_average=False, mirror_classes=None, box_place="every"):
+                 flip=False, flip_average=False, mirror_classes=None, box_place="every",
+                 box_stats=False):
         super().__init__()
         unknown = set(modalities) - set(MODALITIES)
         if not modalities or unknown:
@@ -303,6 +307,10 @@ class VRUNetModule(nn.Module):
         self.encoders = nn.ModuleDict(enc)
         fused = sum(context_hidden if m == "context" else enc[m].out_features
                     for m in self.modalities)
+        self.box_stats = None
+        if box_stats and "box" in self.modalities:
+            self.box_stats = nn.BatchNorm1d(len(STATS) * box_features)
+            fused += len(STATS) * box_features
         self.heads = nn.ModuleList(
             nn.Sequential(nn.Linear(fused, head_hidden), nn.ReLU(), nn.Dropout(dropout),
                           nn.Linear(head_hidden, k)) for k in n_classes)
@@ -438,6 +446,8 @@ class VRUNetModule(nn.Module):
             elif m == "box":
                 out, box_state = self.encoders["box"](self._encoder_box(inputs["box"]))
                 parts.append(out)
+                if self.box_stats is not None:
+                    parts.append(self.box_stats(temporal_stats(inputs["box"])))
             else:
                 parts.append(self.encoders["pose"](inputs["pose"])[0])
         fused = torch.cat(parts, dim=1)
