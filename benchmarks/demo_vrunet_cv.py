@@ -13,7 +13,7 @@ gets). Run::
 
     python -m benchmarks.demo_vrunet_cv
 
-(about 6 minutes on 2 shared cores).
+(about 10 to 16 minutes on 2 shared cores: GaitClassifier's fits take half of it).
 """
 
 import time

@@ -55,7 +55,9 @@ def demo_vrunet(max_epochs=30, random_state=0):
     # plateau schedule left the held-out APs jumping from epoch to epoch (seed 0,
     # one fold's crossing AP at epochs 40, 45, 50, 55: 0.75, 0.51, 0.49, 0.71);
     # widths of 32 then did as well as 64. Gait stays below
-    # gradient boosting and GaitClassifier (benchmarks/RESULTS.md, demo_vrunet_cv).
+    # gradient boosting and GaitClassifier (benchmarks/RESULTS.md, demo_vrunet_cv);
+    # crossing is above boosting in that CV, and on the test videos within the
+    # spread of the CV's folds and seeds below it (0.753 against 0.769, seed 0).
     return VRUNetEstimator(modalities=("box",), max_epochs=max_epochs, lr=3e-3,
                            lr_schedule="cosine", filters=32, hidden=32, dropout=0.5,
                            box_stats=True, flip=False, flip_average=False,

@@ -198,10 +198,10 @@ class VRUNetEstimator(BaseNetEstimator):
         encoder's output (as :class:`~estimators.GaitClassifier`'s
         ``input_stats``). On the JAAD sample's boxes the spread over time of
         the frame differences (the box edges' jitter of a walking person)
-        tells walking and crossing pedestrians apart, and the demo's small
-        network trained on 16 videos reads crossing from these statistics
-        where without them it stays near chance
-        (``benchmarks/demo_vrunet_cv.py``).
+        tells walking and crossing pedestrians apart, and a small network
+        trained on a few videos learns it more reliably from these statistics
+        than through its LSTM (the demo's settings,
+        ``benchmarks/demo_vrunet_cv.py``).
     dropout : float, default=0.0
         Dropout in the fully connected layers.
     image_size : tuple of int, default=(1920, 1080)
