@@ -11,20 +11,19 @@ and logistic regression on the temporal statistics of VRUNet's own box features
 (what ``box_stats`` feeds its heads: how much of each task a linear read-out of them
 gets). Run::
 
-    python -m benchmarks.demo_vrunet_cv
+    python -m benchmarks.demo_vrunet_cv [--quick]
 
 (about 10 to 16 minutes on 2 shared cores: GaitClassifier's fits take half of it).
 """
 
-import time
-
 import numpy as np
-import torch
 from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import GroupKFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
+from benchmarks._common import Run
+from benchmarks._common import parser as bench_parser
 from benchmarks._report import markdown_table, write_results, write_section
 from estimators import ConstantVelocity, VRUNetEstimator
 from estimators._vrunet_data import box_features
@@ -129,8 +128,14 @@ def _verdict(means):
 
 
 def main():
-    torch.set_num_threads(1)
-    start = time.perf_counter()
+    args = bench_parser(__doc__, quick="the first fold and seed of each model, printed, "
+                        "nothing recorded").parse_args()
+    with Run() as run:  # one torch / BLAS / OpenMP thread
+        record(args.quick, run)
+
+
+def record(quick, run):
+    """Score every model by grouped CV and (unless ``quick``) record the section."""
     windows = SlidingWindow.paper(obs_len=30).set_params(stride=5).transform(
         load_sample(subset="beh", split="train"))
     n_videos = len(np.unique(windows.groups))
@@ -142,8 +147,9 @@ def main():
     rows, means, on_hard = [], {}, {}
     for name, seeds in runs:
         per_fold = [_score_fold(name, windows[a], windows[b], seed)
-                    for seed in seeds for a, b in folds]
-        if "gait" in per_fold[0]:
+                    for seed in seeds[:1 if quick else None]
+                    for a, b in folds[:1 if quick else None]]
+        if "gait" in per_fold[0] and not quick:
             on_hard[name] = float(np.mean([f["gait"] for f in per_fold[hard::len(folds)]]))
         row = {"model": name, "seeds": ", ".join(map(str, seeds))}
         for key in (*CLASS_TASKS, "mse_1.0"):
@@ -153,7 +159,8 @@ def main():
                 means[name, key] = float(np.mean(values))
         rows.append(row)
         print(row, flush=True)
-    wall = time.perf_counter() - start
+    if quick:
+        return
     write_results(NAME, {"folds": 3, "windows": len(windows), "videos": int(n_videos),
                          "rows": rows})
     parts, lost = _verdict(means)
@@ -174,7 +181,7 @@ def main():
         f"{SEEDS}. The demo's VRUNet settings were chosen from such runs "
         f"(`estimators.demo.demo_vrunet`). {summary}: " + "; ".join(parts) + "."
         + gait_reason + "\n\n"
-        + markdown_table(rows, ["model", "seeds", *CLASS_TASKS, "mse_1.0"])), wall)
+        + markdown_table(rows, ["model", "seeds", *CLASS_TASKS, "mse_1.0"])), run.wall_s)
 
 
 if __name__ == "__main__":
