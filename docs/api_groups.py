@@ -27,6 +27,10 @@ SECTIONS = [
      "(:doc:`guide/models`).",
      ["estimators", "estimators.trajectory", "estimators.nn", "estimators.nn.resnet1d",
       "estimators.nn.vrunet", "estimators.nn.trajectory", "estimators.nn.mirror"]),
+    ("Pretrained models",
+     "The models shipped inside the package, their model cards, and all of them as one "
+     "model for streaming (:doc:`guide/deployment`).",
+     ["estimators.pretrained"]),
     ("Metrics",
      "Per-task average precision, trajectory errors, scorers, thresholds and "
      "track-level bootstrap (:doc:`guide/protocols`).",

@@ -12,6 +12,8 @@ import numpy as np
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.pipeline import make_pipeline
 
+from sklearn.metrics import roc_auc_score
+
 from vrufeat.boxes import BoxFeatures
 from vrufeat.datasets import load_sample, load_sample_video, make_pedestrians
 from vrufeat.metrics import task_average_precision, trajectory_errors
@@ -20,6 +22,7 @@ from vrufeat.video import MOTDetections, TrackedDetections, VideoPredictor
 from vrufeat.windows import SlidingWindow
 
 from . import ConstantVelocity, GaitClassifier, VRUNetEstimator
+from . import pretrained
 
 
 def _pooled_boxes():
@@ -126,6 +129,79 @@ def run(stride=5, max_epochs=30, random_state=0):
     return rows, vrunet, len(train), len(test)
 
 
+def pretrained_rows(random_state=2):
+    """The shipped models (:mod:`estimators.pretrained`) beside baselines, on data they never saw.
+
+    The JAAD models were trained on JAAD's train split: here they are scored on the
+    sample's test videos (JAAD test videos) by their own protocols, beside gradient
+    boosting on pooled boxes fitted on the sample's train videos (crossing, AUC) and
+    ``ConstantVelocity`` (trajectory, MSE over 1.5 s). The pose models were trained on
+    synthetic pedestrians: here they are scored on synthetic pedestrians of another
+    seed (``random_state``), beside chance (the share of positives; for orientation,
+    the mean over its four classes).
+
+    Returns
+    -------
+    list of dict
+        ``model``, ``task``, ``data``, ``metric``, ``value``.
+
+    Examples
+    --------
+    >>> from estimators.demo import pretrained_rows
+    >>> rows = pretrained_rows()  # doctest: +SKIP
+    """
+    sample = {s: load_sample(subset="all", split=s) for s in ("train", "test")}
+    jaad = "sample test videos"
+    crossing = SlidingWindow.crossing_benchmark()
+    train, test = crossing.transform(sample["train"]), crossing.transform(sample["test"])
+    y = test.y["crossing"]
+    baseline = _pooled_boxes().fit(train.X, train.y["crossing"])
+    shipped = pretrained.load("crossing")
+    rows = [{"model": name, "task": "crossing (WACV'21)", "data": jaad, "metric": "AUC",
+             "value": roc_auc_score(y, model.predict_proba(test.X)[:, 1])}
+            for name, model in (("pretrained: crossing", shipped),
+                                ("pooled boxes + gradient boosting (sample train)",
+                                 baseline))]
+    protocol = SlidingWindow.trajectory_benchmark()
+    paths, train_paths = protocol.transform(sample["test"]), protocol.transform(sample["train"])
+    for name, model in (("pretrained: trajectory", pretrained.load("trajectory")),
+                        ("ConstantVelocity (last 10 frames)",
+                         ConstantVelocity(n_frames=10).fit(train_paths.X, train_paths.y))):
+        err = trajectory_errors(paths.y["trajectory"], model.predict_trajectory(paths.X))
+        rows.append({"model": name, "task": "trajectory (1.5 s)", "data": jaad,
+                     "metric": "MSE px^2", "value": err["mse_1.5"]})
+    synthetic = SlidingWindow(pretrained.card("gait")["obs_len"], 0, stride=10).transform(
+        make_pedestrians(20, pose_noise="mediapipe", random_state=random_state))
+    data = f"synthetic (seed {random_state})"
+    for name, task in (("gait", "gait"), ("attention_orientation", "attention"),
+                       ("attention_orientation", "orientation")):
+        proba = pretrained.load(name).predict_proba(synthetic.X)
+        proba = proba[pretrained.card(name)["tasks"].index(task)] \
+            if isinstance(proba, list) else proba
+        known = synthetic.y[task][synthetic.y[task] >= 0]
+        chance = (np.mean(known) if task != "orientation"
+                  else np.mean([np.mean(known == k) for k in range(4)]))
+        rows += [{"model": f"pretrained: {name}", "task": task, "data": data, "metric": "AP",
+                  "value": task_average_precision(task, synthetic.y[task], proba)},
+                 {"model": "chance", "task": task, "data": data, "metric": "AP",
+                  "value": float(chance)}]
+    return rows
+
+
+def _print_table(rows, columns):
+    widths = {c: max(len(c), *(len(_cell(r, c)) for r in rows)) for c in columns}
+    print("  ".join(f"{c:<{widths[c]}}" for c in columns).rstrip())
+    for r in rows:
+        print("  ".join(f"{_cell(r, c):<{widths[c]}}" for c in columns).rstrip())
+
+
+def _cell(row, column):
+    value = row[column]
+    if column != "value":
+        return str(value)
+    return f"{value:.3f}" if row["metric"] in ("AP", "AUC") else f"{value:.0f}"
+
+
 def _clip():
     """The bundled clip and its HOG detections to track, or None where they are absent."""
     video, detections = load_sample_video(return_detections=True)
@@ -191,12 +267,11 @@ def main(argv=None):
     print(f"JAAD sample (bundled): behaviour pedestrians, {n_train} train / {n_test} test "
           "windows of 30 observed frames, horizon 30 (1 s), test videos never seen in "
           "training.\n")
-    width = max(len(r["model"]) for r in rows)
-    print(f"{'model':<{width}}  {'task':<17} {'inputs':<16} {'metric':<9} value")
-    for r in rows:
-        value = f"{r['value']:.3f}" if r["metric"] == "AP" else f"{r['value']:.0f}"
-        print(f"{r['model']:<{width}}  {r['task']:<17} {r['inputs']:<16} {r['metric']:<9} "
-              f"{value}")
+    _print_table(rows, ["model", "task", "inputs", "metric", "value"])
+    print("\nPretrained models shipped with the package (estimators.pretrained; what "
+          "python -m vrufeat predict runs without a model file) on data they were not "
+          "trained on:\n")
+    _print_table(pretrained_rows(), ["model", "task", "data", "metric", "value"])
     source, n_frames = stream_video(vrunet, args.video_out)
     print(f"\nStreamed VRUNetEstimator frame by frame over {source}: {n_frames} annotated "
           f"frames written to {args.video_out}")

@@ -91,6 +91,22 @@ def test_predict_on_blank_frames_with_a_classifier(tmp_path):
     assert last["gait_standing"] + last["gait_walking"] == pytest.approx(1, abs=1e-5)
 
 
+def test_predict_without_a_model_file_runs_the_pretrained_models(tmp_path, capsys):
+    # A pedestrian walking right at 30 fps (blank frames' default rate), no pose.
+    records = [{"frame": f, "ids": ["a"], "boxes": [[400 + 4 * f, 300, 460 + 4 * f, 450]]}
+               for f in range(20)]
+    det = tmp_path / "det.json"
+    det.write_text(json.dumps(records))
+    assert main(["predict", "--detections", str(det), "--image-size", "1280x720", "--quiet",
+                 "-o", str(tmp_path / "o.mp4"), "--json", str(tmp_path / "p.json")]) == 0
+    assert "pretrained models (crossing, trajectory)" in capsys.readouterr().out
+    rows = json.loads((tmp_path / "p.json").read_text())
+    assert rows[14]["crossing"] == "" and rows[15]["crossing"] in ("crossing", "not_crossing")
+    # Its path goes on to the right, 45 frames (1.5 s) ahead.
+    last = rows[-1]
+    assert last["end_frame"] == 19 + 45 and last["end_x1"] > last["x1"]
+
+
 @pytest.mark.parametrize("argv, message", [
     (["predict", "missing.joblib", "-o", "x.mp4"], "model file not found"),
     (["fit", "--estimator", "nowhere.Model", "-o", "m.joblib"], "cannot import module"),

@@ -19,25 +19,15 @@ import pytest
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.pipeline import make_pipeline
 
+from _sanity import FPS, SIZE, answers, mirror, path_speed, walk
 from estimators import (AttentionOrientationClassifier, BoxTrajectoryRegressor,
                         ConstantVelocity, DistractionSVC, GaitClassifier, VRUNetEstimator)
 from vrufeat.boxes import BoxFeatures
 from vrufeat.datasets import CONTEXT, Track, TrackSet
-from vrufeat.stream import StreamPredictor
 from vrufeat.temporal import TemporalPooling
 from vrufeat.windows import SlidingWindow
 
-FPS, SIZE, OBS, HOR = 30, (1920, 1080), 15, 30
-
-
-def _walk(speed, seconds, fps=FPS, height=180.0, x0=900.0, y0=500.0, jitter=0.0, rng=None):
-    """Boxes moving sideways at ``speed`` box heights per second, from 0 to ``seconds``."""
-    t = np.arange(int(round(seconds * fps)) + 1) / fps
-    x = x0 + speed * height * t
-    box = np.stack([x, np.full_like(x, y0), x + 0.4 * height, np.full_like(x, y0 + height)], 1)
-    if jitter:
-        box = box + rng.normal(0, jitter * height, box.shape)
-    return box
+OBS, HOR = 15, 30
 
 
 def _training_tracks(n_videos=16, per_video=4, seed=0):
@@ -53,7 +43,7 @@ def _training_tracks(n_videos=16, per_video=4, seed=0):
             travel = abs(speed) * height * 4
             lo = 50 + (travel if speed < 0 else 0)
             x0 = rng.uniform(lo, SIZE[0] - 50 - 0.4 * height - (travel if speed > 0 else 0))
-            box = _walk(speed, 4, height=height, x0=x0, y0=rng.uniform(200, 700),
+            box = walk(speed, 4, height=height, x0=x0, y0=rng.uniform(200, 700),
                         jitter=0.01, rng=rng)
             label = np.full(len(box), int(walking))
             tracks.append(Track(f"v{v}", f"p{p}", np.arange(len(box)), box, image_size=SIZE,
@@ -100,37 +90,20 @@ def fitted(windows):
     return out
 
 
-def _stream(model, fps):
+def _answers(model, boxes, fps=FPS):
     tasks = None if isinstance(model, VRUNetEstimator) else (
         ("gait",) if hasattr(model, "predict_proba") else None)
-    return StreamPredictor(model, tasks=tasks, fps=fps, image_size=SIZE)
-
-
-def _answers(model, boxes, fps=FPS):
-    """Stream ``boxes`` at ``fps`` (no context: a video has none); the last frame's answer."""
-    stream = _stream(model, fps)
-    out = {}
-    for frame, box in enumerate(boxes):
-        out = stream.update(frame, ids=[0], boxes=[box]) or out
-    return out[0]
+    return answers(model, boxes, fps, tasks)
 
 
 def _p_walking(answer):
     return float(answer["gait"][1])
 
 
-def _mirror(boxes):
-    return np.stack([SIZE[0] - boxes[:, 2], boxes[:, 1], SIZE[0] - boxes[:, 0], boxes[:, 3]], 1)
-
-
-def _centres(path):
-    return (path[:, 0] + path[:, 2]) / 2 if path.shape[1] == 4 else path[:, 0]
-
-
 @pytest.mark.parametrize("name", MODELS)
 def test_standing_still_is_standing_still(fitted, name):
     for height, x0 in [(120.0, 400.0), (220.0, 1300.0)]:
-        boxes = _walk(0.0, 0.5, height=height, x0=x0)
+        boxes = walk(0.0, 0.5, height=height, x0=x0)
         answer = _answers(fitted[name], boxes)
         if name in GAIT:
             assert _p_walking(answer) < 0.5, f"P(walking) {_p_walking(answer):.2f} when still"
@@ -143,34 +116,32 @@ def test_standing_still_is_standing_still(fitted, name):
 @pytest.mark.parametrize("direction", [1, -1])
 def test_walking_sideways_goes_on_walking(fitted, name, direction):
     height = 180.0
-    boxes = _walk(0.8 * direction, 0.5, height=height, x0=900.0)
+    boxes = walk(0.8 * direction, 0.5, height=height, x0=900.0)
     answer = _answers(fitted[name], boxes)
     if name in GAIT:
         assert _p_walking(answer) > 0.5, f"P(walking) {_p_walking(answer):.2f} when walking"
     if name in PATHS:
-        path = _centres(answer["trajectory"])
-        start = (boxes[-1, 0] + boxes[-1, 2]) / 2
-        speed = (path[-1] - start) / height / (len(path) / FPS)  # heights per second
+        speed = path_speed(answer["trajectory"], boxes, height)
         assert speed == pytest.approx(0.8 * direction, abs=0.25), speed
 
 
 @pytest.mark.parametrize("name", MODELS)
 def test_mirrored_input_gives_mirrored_output(fitted, name):
     height = 160.0
-    boxes = _walk(0.6, 0.5, height=height, x0=500.0)
-    answer, mirrored = _answers(fitted[name], boxes), _answers(fitted[name], _mirror(boxes))
+    boxes = walk(0.6, 0.5, height=height, x0=500.0)
+    answer, mirrored = _answers(fitted[name], boxes), _answers(fitted[name], mirror(boxes))
     if name in GAIT:
         assert _p_walking(mirrored) == pytest.approx(_p_walking(answer), abs=0.1)
     if name in PATHS:
-        np.testing.assert_allclose(_mirror(mirrored["trajectory"]), answer["trajectory"],
+        np.testing.assert_allclose(mirror(mirrored["trajectory"]), answer["trajectory"],
                                    atol=0.1 * height)
 
 
 @pytest.mark.parametrize("name", MODELS)
 def test_another_frame_rate_gives_the_same_answers(fitted, name):
     height = 180.0
-    at30 = _answers(fitted[name], _walk(0.8, 0.5, height=height), FPS)
-    at10 = _answers(fitted[name], _walk(0.8, 0.5, fps=10, height=height), 10)
+    at30 = _answers(fitted[name], walk(0.8, 0.5, height=height), FPS)
+    at10 = _answers(fitted[name], walk(0.8, 0.5, fps=10, height=height), 10)
     if name in GAIT:
         assert _p_walking(at10) == pytest.approx(_p_walking(at30), abs=0.05)
     if name in PATHS:

@@ -25,6 +25,9 @@ untracked det.txt, which is tracked here) or """ + JSON_LAYOUT
 
 #: Entry-point group under which packages register estimators for ``fit --estimator``.
 ESTIMATOR_GROUP = "vrufeat.models"
+#: Entry-point group of pretrained model sets: ``predict`` without a model file calls the
+#: one named ``default`` with ``pose=True/False`` and runs the fitted model it returns.
+PRETRAINED_GROUP = "vrufeat.pretrained"
 
 
 def build_parser():
@@ -99,7 +102,11 @@ def _add_predict(sub):
                                       "predictions.",
                           formatter_class=argparse.RawDescriptionHelpFormatter,
                           epilog="DETECTIONS: " + DETECTIONS_HELP)
-    pred.add_argument("model", type=Path, help="a model saved by 'fit' (joblib)")
+    pred.add_argument("model", type=Path, nargs="?", default=None,
+                      help="a model saved by 'fit' (joblib); without it, the pretrained "
+                           "models shipped with the package (crossing and trajectory from "
+                           "boxes, trained on JAAD; with --pose, gait, attention and "
+                           "orientation from pose, trained on synthetic pedestrians)")
     pred.add_argument("--video", type=Path,
                       help="input video; without it, frames are blank (--image-size)")
     pred.add_argument("--detections", type=Path,
@@ -285,6 +292,27 @@ def load_model(path):
     return model
 
 
+def load_pretrained(pose):
+    """The pretrained models registered as ``default`` under ``PRETRAINED_GROUP``, fitted.
+
+    ``pose`` says whether the tracks will carry pose (the models that read
+    pose are left out without it). The package that ships them registers
+    the entry point, so the command line names no package of models.
+
+    Examples
+    --------
+    >>> from vrufeat.cli import load_pretrained
+    >>> load_pretrained(pose=False).tasks_
+    ('crossing',)
+    """
+    found = {ep.name: ep for ep in entry_points(group=PRETRAINED_GROUP)}
+    if "default" not in found:
+        raise ImportError(f"no pretrained models are installed (no entry point 'default' in "
+                          f"the group {PRETRAINED_GROUP!r}): give a model file saved by "
+                          "'python -m vrufeat fit', or reinstall vrufeat")
+    return found["default"].load()(pose=pose)
+
+
 def front_end(args):
     """The detector, tracker and pose estimator that ``predict`` runs with ``args``.
 
@@ -339,12 +367,21 @@ def _source(args, frames):
 
 
 def run_predict(args):
-    """Run the saved model of ``args`` over the video or detections; write the outputs."""
-    model = load_model(args.model)
+    """Run the saved model of ``args`` over the video or detections; write the outputs.
+
+    Without a model file, the pretrained models (:func:`load_pretrained`) run:
+    those reading pose only where the tracks have pose (``--pose`` or poses
+    in ``--detections``).
+    """
+    model = load_model(args.model) if args.model is not None else None
     for out in (args.output, args.json, args.csv, args.parquet):
         if out is not None and not out.parent.is_dir():
             raise FileNotFoundError(f"folder of the output {out} does not exist")
     detector, tracker, pose = front_end(args)
+    if model is None:
+        model = load_pretrained(pose=pose is not None)
+        outputs = tuple(model.tasks_) + (("trajectory",) if model.horizon_ else ())
+        print(f"no model file given: the pretrained models ({', '.join(outputs)})")
     # Poses read from a file are trusted; estimated ones also judge whether a box is a person.
     trusted = {"min_visible_fraction": 0.0} if pose is detector else {}
     video = VideoPredictor(model, detector, tracker, pose, detect_every=args.detect_every,
