@@ -10,9 +10,8 @@ from pathlib import Path
 
 import numpy as np
 from sklearn.ensemble import HistGradientBoostingClassifier
-from sklearn.pipeline import make_pipeline
-
 from sklearn.metrics import roc_auc_score
+from sklearn.pipeline import make_pipeline
 
 from vrufeat.boxes import BoxFeatures
 from vrufeat.datasets import load_sample, load_sample_video, make_pedestrians
@@ -21,8 +20,7 @@ from vrufeat.temporal import TemporalPooling
 from vrufeat.video import MOTDetections, TrackedDetections, VideoPredictor
 from vrufeat.windows import SlidingWindow
 
-from . import ConstantVelocity, GaitClassifier, VRUNetEstimator
-from . import pretrained
+from . import ConstantVelocity, GaitClassifier, VRUNetEstimator, pretrained
 
 
 def _pooled_boxes():
