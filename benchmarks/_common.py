@@ -8,7 +8,10 @@ average).
 """
 
 import argparse
+import io
 import os
+import subprocess
+import tarfile
 import time
 from pathlib import Path
 
@@ -115,6 +118,29 @@ class Run:
                 f"shared with other jobs, so timings are noisy), {self.threads} thread(s).")
 
 
+def export_library(ref, folder, packages=("vrufeat",)):
+    """The ``packages`` of git commit ``ref`` written under ``folder``; returns ``folder``.
+
+    A benchmark's ``--before REF`` runs that code in a child process with
+    ``folder`` first on its ``sys.path``, beside this checkout in the same run.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from benchmarks._common import export_library
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     (export_library("HEAD", Path(tmp)) / "vrufeat" / "__init__.py").is_file()
+    True
+    """
+    root = Path(__file__).resolve().parents[1]
+    archive = subprocess.run(["git", "archive", ref, *packages], cwd=root, check=True,
+                             capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(folder, filter="data")
+    return folder
+
+
 # -- VRUNet speed: bench_vrunet and bench_stream ---------------------------------------
 
 #: Milliseconds per frame at 30 frames per second.
@@ -177,8 +203,10 @@ def training_set(n_windows, rng, mask_size=MASK_SIZE):
 #: Stride of the training windows (the test windows keep the protocol's 7).
 TRAIN_STRIDE = 2
 #: VRUNet's CPU settings (DESIGN: the paper's 500 epochs at lr 1e-5 take days here).
+#: Prediction averages over mirrors (``flip_average``; the library's default until
+#: 2026-12-24, when these benchmarks' figures were measured).
 VRUNET_CPU = dict(filters=64, hidden=64, lr=2e-3, batch_size=128, lr_schedule="cosine",
-                  random_state=0)
+                  flip_average=True, random_state=0)
 #: VRUNet with the fully connected decoder (about 8x cheaper per epoch on a CPU): 30
 #: epochs, dropout instead of the L2 penalty, and on JAAD the vehicle's action as the only
 #: context column. Chosen on val (MSE_1.5, one seed, trajectory head alone): 750; every

@@ -50,7 +50,7 @@ def searches(quick):
                     "histgradientboostingclassifier__max_depth": [3, None]}
     net = VRUNetEstimator(modalities=("pose", "box"), filters=16, hidden=16, head_hidden=16,
                           lstm_layers=1, lr=1e-3, batch_size=64,
-                          max_epochs=1, random_state=0)
+                          max_epochs=1, flip_average=True, random_state=0)
     net_grid = {"hidden": [8, 16], "lr": [1e-3, 3e-3]}
 
     def make_modular(n_jobs):

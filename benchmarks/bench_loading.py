@@ -10,7 +10,6 @@ commit ``REF`` (exported to a temporary folder), in the same run.
 Usage: python -m benchmarks.bench_loading [--archive PATH] [--repeats N] [--before REF]
 """
 
-import io
 import json
 import os
 import subprocess
@@ -20,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks._common import JAAD_ARCHIVE
+from benchmarks._common import JAAD_ARCHIVE, export_library
 from benchmarks._common import parser as bench_parser
 from benchmarks._report import markdown_table, write_results, write_section
 
@@ -50,16 +49,6 @@ def _load(path, cache, env, n_jobs=None, loader="load_jaad", code=""):
                           str(n_jobs), loader, str(code)], capture_output=True, text=True,
                          env=env, check=True)
     return json.loads(out.stdout)
-
-
-def export_library(ref, folder):
-    """``vrufeat/`` of git commit ``ref`` written under ``folder``; returns ``folder``."""
-    root = Path(__file__).resolve().parents[1]
-    archive = subprocess.run(["git", "archive", ref, "vrufeat"], cwd=root, check=True,
-                             capture_output=True).stdout
-    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(folder, filter="data")
-    return folder
 
 
 def _megabytes(folder):

@@ -125,8 +125,8 @@ def main():
     # torch's default threads (the frame budget is for the whole process), native pools too.
     with Run(threads=torch.get_num_threads()) as run:
         X_fit, y_fit = training_set(8, np.random.default_rng(0))
-        nets = {width: VRUNetEstimator(modalities=MODALITIES, max_epochs=1, random_state=0,
-                                       **params).fit(X_fit, y_fit)
+        nets = {width: VRUNetEstimator(modalities=MODALITIES, max_epochs=1, flip_average=True,
+                                       random_state=0, **params).fit(X_fit, y_fit)
                 for width, params in WIDTHS.items()}
         stream = stream_rows(nets, repeats)
         onnx = onnx_rows(nets["paper widths"], repeats)

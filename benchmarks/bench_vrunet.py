@@ -8,14 +8,19 @@ same run, on the bare torch module with prepared tensors, so the wrapper's
 overhead is a ratio. The quality side of ``flip_average``: one VRUNet of
 ``jaad_trajectory.py``'s multi-task row (MLP decoder, box + ego action, gait,
 attention and crossing heads; its training windows at stride 14 instead of 2, to fit
-in minutes on a shared machine) predicts JAAD's test windows with and without it. Run::
+in minutes on a shared machine) predicts JAAD's test windows with and without it.
+``--before REF`` also times the defaults of git commit ``REF``'s VRUNet (fitted
+alike, in a child process), in turn with the others. Run::
 
-    python -m benchmarks.bench_vrunet [--quick] [--archive PATH]
+    python -m benchmarks.bench_vrunet [--quick] [--archive PATH] [--before REF]
 
 (about 10 minutes on 2 cores; ``--quick`` is a smoke run that writes nothing).
 """
 
 import pickle
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -24,7 +29,7 @@ import torch
 
 from benchmarks._common import (CPU_SETTINGS, Run, EGO_COLUMN, FRAME_BUDGET_MS,
                                 JAAD_ARCHIVE, MASK_SIZE, MODALITIES, OBS_LEN, VRUNET_CPU,
-                                VRUNET_MLP, frame_windows, training_set)
+                                VRUNET_MLP, export_library, frame_windows, training_set)
 from benchmarks._common import parser as bench_parser
 from benchmarks._report import markdown_table, write_results, write_section
 from estimators import VRUNetEstimator
@@ -39,18 +44,66 @@ N_PEDESTRIANS = 10
 MULTI_TASKS = ("gait", "attention", "crossing")
 
 
-def timed(fns, repeats):
-    """Times (ms) of each function, called in turn so that all see the same machine load."""
-    for fn in fns:
-        fn()  # warm-up (allocations, oneDNN kernel selection)
-    times = [[] for _ in fns]
-    for _ in range(repeats):
-        for fn, out in zip(fns, times):
-            start = time.perf_counter()
-            fn()
-            out.append(1000 * (time.perf_counter() - start))
+def clocked(fn):
+    """``fn`` made to return the milliseconds it took."""
+    def clock():
+        start = time.perf_counter()
+        fn()
+        return 1000 * (time.perf_counter() - start)
+    return clock
+
+
+def timed(clocks, repeats):
+    """Times (ms) of each clock (a function returning how long it took), called in turn so
+    that all see the same machine load."""
+    for clock in clocks:
+        clock()  # warm-up (allocations, oneDNN kernel selection)
+    times = np.array([[clock() for clock in clocks] for _ in range(repeats)]).T
     return [{"median_ms": float(np.median(t)), "p90_ms": float(np.percentile(t, 90)),
              "min_ms": float(np.min(t))} for t in times]
+
+
+BEFORE = """
+import contextlib, pickle, sys, time
+sys.path.insert(0, sys.argv[1])  # the library of another commit, before this checkout's
+import torch
+from estimators import VRUNetEstimator
+torch.set_num_threads(1)
+with open(sys.argv[2], "rb") as f:
+    X_fit, y_fit, frame, modalities = pickle.load(f)
+with contextlib.redirect_stdout(sys.stderr):  # stdout carries the times
+    net = VRUNetEstimator(modalities=modalities, max_epochs=1, random_state=0).fit(X_fit,
+                                                                                 y_fit)
+for _ in sys.stdin:
+    start = time.perf_counter()
+    net.predict_all(frame)
+    print(1000 * (time.perf_counter() - start), flush=True)
+"""
+
+
+class BeforeClock:
+    """A clock of ``predict_all`` of git commit ``ref``'s VRUNet at its defaults, fitted
+    as this run's in a child process (one torch thread), on the same frame."""
+
+    def __init__(self, ref, folder, X_fit, y_fit, frame):
+        code = export_library(ref, Path(folder) / "before", ("vrufeat", "estimators"))
+        data = Path(folder) / "frame.pkl"
+        data.write_bytes(pickle.dumps((X_fit, y_fit, frame, MODALITIES)))
+        self.child = subprocess.Popen([sys.executable, "-c", BEFORE, str(code), str(data)],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                      text=True)
+
+    def __call__(self):
+        self.child.stdin.write("\n")
+        self.child.stdin.flush()
+        line = self.child.stdout.readline()
+        if not line:
+            raise RuntimeError("the --before child stopped (its error is above)")
+        return float(line)
+
+    def close(self):
+        self.child.stdin.close()
+        self.child.wait()
 
 
 class SkorchForward(VRUNetEstimator):
@@ -75,9 +128,9 @@ def estimator_variants(net):
     return variants
 
 
-def latency_rows(repeats):
-    """Times of one frame's prediction by each variant and by the bare module (torch
-    threads as set by the caller)."""
+def latency_rows(repeats, before=None):
+    """Times of one frame's prediction by each variant, by the bare module (torch threads
+    as set by the caller) and, given a git commit ``before``, by that commit's defaults."""
     rng = np.random.default_rng(0)
     X_fit, y_fit = training_set(8, rng)
     # flip_average=True at fit: the module's own setting, which skorch's path reads.
@@ -97,9 +150,16 @@ def latency_rows(repeats):
                 module(**tensors, flip_average=False)
         return run
 
-    fns = [lambda e=e: e.predict_all(frame) for e in estimators.values()]
-    fns += [bare(dtype) for dtype in dtypes()]
-    times = timed(fns, repeats)
+    clocks = [clocked(lambda e=e: e.predict_all(frame)) for e in estimators.values()]
+    clocks += [clocked(bare(dtype)) for dtype in dtypes()]
+    with tempfile.TemporaryDirectory() as tmp:
+        if before:
+            clocks.append(BeforeClock(before, tmp, X_fit, y_fit, frame))
+        try:
+            times = timed(clocks, repeats)
+        finally:
+            if before:
+                clocks[-1].close()
     raw = dict(zip(dtypes(), times[len(estimators):]))
     rows = [{"what": name, **t, "vs_budget": t["median_ms"] / FRAME_BUDGET_MS,
              "vs_bare_module": t["median_ms"] / raw[est.inference_dtype]["median_ms"]}
@@ -107,6 +167,11 @@ def latency_rows(repeats):
     rows += [{"what": f"bare module forward, one pass, {dtype}", **t,
               "vs_budget": t["median_ms"] / FRAME_BUDGET_MS, "vs_bare_module": 1.0}
              for dtype, t in raw.items()]
+    if before:
+        t = times[-1]
+        rows.append({"what": f"predict_all, defaults, before ({before})", **t,
+                     "vs_budget": t["median_ms"] / FRAME_BUDGET_MS,
+                     "vs_bare_module": t["median_ms"] / raw["float32"]["median_ms"]})
     return rows
 
 
@@ -135,6 +200,16 @@ def flip_quality_rows(archive, quick, train_stride=14):
             row[f"ap_{task}"] = task_average_precision(task, test.y[task], proba)
         rows.append(row)
     return rows
+
+
+def _before_note(latency):
+    """How the defaults compare with a ``before`` row, if there is one."""
+    before = [r for r in latency if ", before (" in r["what"]]
+    if not before:
+        return ""
+    ratio = latency[0]["median_ms"] / before[0]["median_ms"]
+    return (f"; `{before[0]['what']}` is that commit's library, fitted alike in a child "
+            f"process (one torch thread), and today's defaults take {ratio:.2f}x its time")
 
 
 NO_BF16 = " (no bfloat16 rows: this CPU runs no bfloat16 LSTM)"
@@ -180,9 +255,11 @@ def main():
     parser = bench_parser(__doc__, quick="few repeats, a smoke run that writes nothing")
     parser.add_argument("--archive", type=Path, default=JAAD_ARCHIVE,
                         help="JAAD annotations, for the quality of flip_average")
+    parser.add_argument("--before", metavar="REF",
+                        help="also time the defaults of this git commit, in the same run")
     args = parser.parse_args()
     with Run(threads=1) as run:
-        latency = latency_rows(5 if args.quick else 30)
+        latency = latency_rows(5 if args.quick else 30, args.before)
         throughput = throughput_rows(64 if args.quick else 512, 1 if args.quick else 2)
         quality = flip_quality_rows(args.archive, args.quick)
     if args.quick:
@@ -211,7 +288,8 @@ def main():
           "the frame's pedestrians (`np.broadcast_to`), mean mask at the default scene size "
           f"90x160; `vs_budget` is the median over the 30 fps budget of "
           f"{FRAME_BUDGET_MS:.1f} ms; the variants are timed in turn so that they share "
-          f"the machine's load{NO_BF16 if len(dtypes()) == 1 else ''}. {run.load_note()}\n\n"
+          f"the machine's load{NO_BF16 if len(dtypes()) == 1 else ''}{_before_note(latency)}. "
+          f"{run.load_note()}\n\n"
           f"{table}\n\nTraining throughput:\n\n{train}\n\n"
           "What mirror averaging buys: one VRUNet of `jaad_trajectory.py`'s multi-task row "
           f"(MLP decoder, box + ego action, {', '.join(MULTI_TASKS)} heads), fitted once on "

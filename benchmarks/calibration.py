@@ -68,7 +68,7 @@ def _models(max_epochs, seed):
     def vrunet(**balance):
         return lambda: VRUNetEstimator(modalities=("box", "context"), tasks=TASKS,
                                        max_epochs=max_epochs, lr=1e-3, filters=64, hidden=64,
-                                       random_state=seed, **balance)
+                                       flip_average=True, random_state=seed, **balance)
 
     return {
         "pooled boxes + gradient boosting": (TASKS, lambda: make_pipeline(

@@ -51,7 +51,7 @@ def _first_vrunet(seed):
     """The demo's first settings: boxes and context, balanced classes, LSTM decoder, flip."""
     return VRUNetEstimator(modalities=("box", "context"), max_epochs=EPOCHS, lr=1e-3,
                            filters=64, hidden=64, class_weight="balanced",
-                           random_state=seed)
+                           flip_average=True, random_state=seed)
 
 
 def _second_vrunet(seed):

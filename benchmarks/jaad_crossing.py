@@ -288,7 +288,7 @@ def _vrunet(names, seed, params):
         "class_weight": "balanced", "lr": 1e-3, "max_epochs": 40, "lr_schedule": None,
         "early_stopping": True, "patience": 4,
         "filters": 32, "hidden": 32, "head_hidden": 32, "context_hidden": 16,
-        "dropout": 0.2, "random_state": seed, **params})
+        "dropout": 0.2, "flip_average": True, "random_state": seed, **params})
 
 
 #: The one model fitted without class weights (its own decision is the unweighted 0.5).

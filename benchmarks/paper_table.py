@@ -190,7 +190,7 @@ def vrunet(split):
                               lr=s.lr, early_stopping=True, patience=s.vrunet_patience,
                               lr_schedule=None, filters=2 * s.width, hidden=2 * s.width,
                               batch_size=64, class_weight={"distraction": "balanced"},
-                              traj_weight=weight, random_state=0)
+                              traj_weight=weight, flip_average=True, random_state=0)
         net.fit(train.X, train.y, X_val=val.X, y_val=val.y)
         val_ap = np.mean([task_average_precision(t, val.y[t], p)
                           for t, p in zip(net.tasks_, net.predict_proba(val.X))])

@@ -17,7 +17,9 @@ sys.path.insert(0, str(HERE.parent))
 for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, os.environ.get("VRUFEAT_DOCS_THREADS", "1"))
 
-from api_groups import NOT_API, SECTIONS  # noqa: E402
+# Imported by name, after the path edit above.
+_groups = importlib.import_module("api_groups")
+NOT_API, SECTIONS = _groups.NOT_API, _groups.SECTIONS
 
 project = "vrufeat"
 author = "the vrufeat developers"

@@ -5,12 +5,10 @@ from .attention import AttentionOrientationClassifier
 from .crossing import ActionStates, AttributeStates, CrossingSVM, observed_labels
 from .distraction import DistractionSVC
 from .gait import GaitClassifier
+from .trajectory import BoxTrajectoryRegressor, ConstantVelocity
+from .vrunet import VRUNetEstimator
 
-__all__ = ["ActionStates", "AttentionOrientationClassifier", "AttributeStates", "CrossingSVM",
-           "DistractionSVC", "GaitClassifier", "known_labels", "observed_labels", "task_labels"]
-
-# Trajectory and VRUNet models (issue 5).
-from .trajectory import BoxTrajectoryRegressor, ConstantVelocity  # noqa: E402
-from .vrunet import VRUNetEstimator  # noqa: E402
-
-__all__ += ["BoxTrajectoryRegressor", "ConstantVelocity", "VRUNetEstimator"]
+__all__ = ["ActionStates", "AttentionOrientationClassifier", "AttributeStates",
+           "BoxTrajectoryRegressor", "ConstantVelocity", "CrossingSVM", "DistractionSVC",
+           "GaitClassifier", "VRUNetEstimator", "known_labels", "observed_labels",
+           "task_labels"]

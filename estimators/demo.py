@@ -61,8 +61,8 @@ def demo_vrunet(max_epochs=30, random_state=0):
     # spread of the CV's folds and seeds below it (0.753 against 0.769, seed 0).
     return VRUNetEstimator(modalities=("box",), max_epochs=max_epochs, lr=3e-3,
                            lr_schedule="cosine", filters=32, hidden=32, dropout=0.5,
-                           box_stats=True, flip=False, flip_average=False,
-                           traj_decoder="mlp", random_state=random_state)
+                           box_stats=True, flip=False, traj_decoder="mlp",
+                           random_state=random_state)
 
 
 def run(stride=5, max_epochs=30, random_state=0):

@@ -102,8 +102,8 @@ class VRUNetEstimator(BaseNetEstimator):
     Training mirrors a random half of every batch left-right (``flip``:
     boxes, keypoints, scene masks, orientation's left and right, the future
     boxes); with ``flip_average=True`` prediction averages each window's
-    outputs with the mirrored-back outputs of its mirror, as
-    :class:`~estimators.BoxTrajectoryRegressor` does, at twice the cost.
+    outputs with the mirrored-back outputs of its mirror (what
+    :class:`~estimators.BoxTrajectoryRegressor` does by default), at twice the cost.
 
     Parameters
     ----------
@@ -216,16 +216,17 @@ class VRUNetEstimator(BaseNetEstimator):
         raise a ``ValueError`` at prediction.
     flip : bool, default=True
         Horizontal-flip augmentation of the training batches.
-    flip_average : bool, default=True
+    flip_average : bool, default=False
         Average predictions over each window and its mirror, so that a
-        mirrored scene gets exactly the mirrored answer (a sane-answer test,
-        ``tests/test_sanity.py``; without it, a small model trained with
-        ``flip`` is mirrored only roughly). Twice the forward work: one frame
-        of 10 pedestrians (box, context; one torch thread) took 36-37 ms
-        against 18-27 ms without it in one run, and about 1% of trajectory
-        error (``benchmarks/bench_vrunet.py``). Read at prediction:
-        ``set_params(flip_average=False)`` on a fitted estimator needs no
-        refit, where latency matters more.
+        mirrored scene gets exactly the mirrored answer; without it, the
+        mirrored answer is learned from ``flip`` and holds roughly (the
+        sane-answer tests, ``tests/test_sanity.py``, hold it to a tenth of a
+        box height and 0.1 in probability). Twice the forward work for about
+        1% of trajectory error (``benchmarks/bench_vrunet.py``: one frame of
+        10 pedestrians at the paper's widths took 1.9-2.0x the time, one
+        torch thread; on JAAD's test windows MSE_1.5 922 against 931, the APs
+        within 0.005). Read at prediction: ``set_params(flip_average=True)``
+        on a fitted estimator needs no refit.
     early_stopping : bool, default=False
         Hold out ``validation_fraction`` of the windows; stop after
         ``patience`` epochs without a better validation loss and restore the
@@ -361,7 +362,7 @@ class VRUNetEstimator(BaseNetEstimator):
                  context_columns=None, context_hidden=64, ego_speed=False, head_hidden=128,
                  traj_decoder="lstm", traj_hidden=256, box_place="every", box_stats=False,
                  dropout=0.0,
-                 image_size=(1920, 1080), context_dropout=0.1, flip=True, flip_average=True,
+                 image_size=(1920, 1080), context_dropout=0.1, flip=True, flip_average=False,
                  early_stopping=False, validation_fraction=0.1, patience=10,
                  checkpoint_dir=None, inference_dtype="float32", device="cpu",
                  random_state=None, verbose=0):

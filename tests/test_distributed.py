@@ -6,26 +6,24 @@ import socket
 import threading
 import time
 
+import joblib
 import numpy as np
 import pytest
+from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.linear_model import LogisticRegression
+from sklearn.model_selection import GridSearchCV, GroupKFold, RandomizedSearchCV, cross_validate
+from sklearn.pipeline import make_pipeline
+
+from estimators import VRUNetEstimator
+from vrufeat.boxes import BoxFeatures
+from vrufeat.datasets import Track, TrackSet, make_pedestrians
+from vrufeat.distributed import (TorchThreads, WorkerLostError, connect, dask_backend,
+                                 track_videos)
+from vrufeat.metrics import make_task_scorer
+from vrufeat.temporal import TemporalPooling
+from vrufeat.windows import LastFrames, SlidingWindow
 
 distributed = pytest.importorskip("distributed")
-
-import joblib  # noqa: E402
-from sklearn.ensemble import HistGradientBoostingClassifier  # noqa: E402
-from sklearn.linear_model import LogisticRegression  # noqa: E402
-from sklearn.model_selection import (GridSearchCV, GroupKFold,  # noqa: E402
-                                     RandomizedSearchCV, cross_validate)
-from sklearn.pipeline import make_pipeline  # noqa: E402
-
-from estimators import VRUNetEstimator  # noqa: E402
-from vrufeat.boxes import BoxFeatures  # noqa: E402
-from vrufeat.datasets import Track, TrackSet, make_pedestrians  # noqa: E402
-from vrufeat.distributed import (TorchThreads, WorkerLostError, connect,  # noqa: E402
-                                 dask_backend, track_videos)
-from vrufeat.metrics import make_task_scorer  # noqa: E402
-from vrufeat.temporal import TemporalPooling  # noqa: E402
-from vrufeat.windows import LastFrames, SlidingWindow  # noqa: E402
 
 TINY_NET = dict(modalities=("box",), filters=4, hidden=4, head_hidden=4, lstm_layers=1,
                 lr=1e-2, max_epochs=1, batch_size=32, random_state=0)

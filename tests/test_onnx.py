@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
+from estimators import ConstantVelocity, VRUNetEstimator
+from estimators.onnx import OnnxVRUNet, export_onnx
+from vrufeat.datasets import make_pedestrians
+from vrufeat.windows import SlidingWindow
+
 pytest.importorskip("onnxruntime")
 pytest.importorskip("onnx")
-
-from estimators import ConstantVelocity, VRUNetEstimator  # noqa: E402
-from estimators.onnx import OnnxVRUNet, export_onnx  # noqa: E402
-from vrufeat.datasets import make_pedestrians  # noqa: E402
-from vrufeat.windows import SlidingWindow  # noqa: E402
 
 TINY = dict(filters=4, hidden=4, head_hidden=4, context_hidden=4, scene_size=(6, 8),
             scene_filters=(2, 2, 2, 2), scene_fc=(4,), lr=1e-2, max_epochs=2, random_state=0)

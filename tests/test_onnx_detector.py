@@ -6,13 +6,12 @@ import sys
 import numpy as np
 import pytest
 
+from vrufeat.datasets import load_sample_video
+from vrufeat.video import OnnxDetector, track_video
+
 onnx = pytest.importorskip("onnx")
 pytest.importorskip("onnxruntime")
-
-from onnx import TensorProto, helper, numpy_helper  # noqa: E402
-
-from vrufeat.datasets import load_sample_video  # noqa: E402
-from vrufeat.video import OnnxDetector, track_video  # noqa: E402
+TensorProto, helper, numpy_helper = onnx.TensorProto, onnx.helper, onnx.numpy_helper
 
 OPSET = [helper.make_opsetid("", 17)]
 

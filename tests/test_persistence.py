@@ -8,14 +8,13 @@ import numpy as np
 import pytest
 from sklearn.pipeline import make_pipeline
 
-pytest.importorskip("skops")
+from estimators import BoxTrajectoryRegressor, ConstantVelocity, GaitClassifier, VRUNetEstimator
+from estimators.persistence import dump, load
+from vrufeat.boxes import BoxFeatures
+from vrufeat.datasets import make_pedestrians
+from vrufeat.windows import SlidingWindow
 
-from estimators import (BoxTrajectoryRegressor, ConstantVelocity,  # noqa: E402
-                        GaitClassifier, VRUNetEstimator)
-from estimators.persistence import dump, load  # noqa: E402
-from vrufeat.boxes import BoxFeatures  # noqa: E402
-from vrufeat.datasets import make_pedestrians  # noqa: E402
-from vrufeat.windows import SlidingWindow  # noqa: E402
+pytest.importorskip("skops")
 
 
 @pytest.fixture(scope="module")

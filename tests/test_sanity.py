@@ -58,9 +58,10 @@ def windows():
 
 
 def _vrunet():
-    # The README's and the demo's VRUNet (boxes and context), narrower and shorter.
+    # The README's and the demo's VRUNet (boxes and context), narrower and shorter; at
+    # lr 1e-3 over 10 epochs it was too little trained to call a walker walking (P .47).
     return VRUNetEstimator(modalities=("box", "context"), tasks=("gait", "crossing"),
-                           lr=1e-3, max_epochs=10, filters=8, hidden=16, head_hidden=16,
+                           lr=3e-3, max_epochs=20, filters=8, hidden=16, head_hidden=16,
                            context_hidden=8, class_weight="balanced", random_state=0)
 
 

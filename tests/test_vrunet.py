@@ -634,3 +634,19 @@ def test_domain_is_recorded_and_box_places_follow_each_window_image(fitted, wind
         np.testing.assert_allclose(p, q, atol=1e-5)
     np.testing.assert_allclose(fitted.predict_trajectory(half),
                                fitted.predict_trajectory(windows.X) / 2, atol=1e-3)
+
+
+def test_evaluation_decodes_as_the_exported_lstm_does(monkeypatch):
+    """Outside training and export, the LSTM decoder runs through ``repeated_input_lstm``;
+    its outputs are the ``nn.LSTM`` ones an exported graph computes."""
+    net = VRUNetModule(("pose", "box", "scene", "context"), context_features=3, filters=4,
+                       hidden=8, head_hidden=4, scene_size=(16, 24),
+                       scene_filters=(4, 4, 4, 4), scene_fc=(8,), horizon=5, lstm_layers=2,
+                       obs_len=9).eval()
+    inputs = _module_inputs()
+    with torch.no_grad():
+        fast = net(**inputs)
+        monkeypatch.setattr(torch.onnx, "is_in_onnx_export", lambda: True)
+        exported = net(**inputs)
+    for a, b in zip(fast, exported):
+        torch.testing.assert_close(a, b, atol=1e-6, rtol=1e-5)

@@ -3,6 +3,7 @@
 import torch
 from torch import nn
 
+from .lstm import repeated_input_lstm
 from .mirror import mirror_box_features, mirror_pose, mirror_trajectory
 from .resnet1d import STATS, MultiTaskCrossEntropy, temporal_stats
 
@@ -464,8 +465,11 @@ class VRUNetModule(nn.Module):
             h, c = torch.tanh(self.traj_init(fused)).view(
                 n, 2, self.lstm_layers, self.hidden).permute(1, 2, 0, 3).contiguous()
             box_state = (h, c)
-        steps, _ = self.traj_decoder(fused.unsqueeze(1).expand(n, self.horizon, -1),
-                                     box_state)
+        if self.training or torch.onnx.is_in_onnx_export():
+            steps, _ = self.traj_decoder(fused.unsqueeze(1).expand(n, self.horizon, -1),
+                                         box_state)
+        else:
+            steps = repeated_input_lstm(self.traj_decoder, fused, box_state, self.horizon)
         offsets = torch.cumsum(self.traj_out(steps).float(), dim=1)
         return logits + (offsets * traj_scale.float()[:, None, None],)
 
