@@ -68,15 +68,15 @@ def write_scaled_pie(root, copies=60):
         _pie_files.PEDESTRIANS[:] = original
 
 
-def per_mb_rows(jaad_folder, pie_folder, repeats, env, code="", label=""):
+def per_mb_rows(jaad_folder, pie_folder, repeats, env, code="", label="", n_jobs=None):
     """Cold load time per MB of XML of JAAD and PIE folders, alternating (by the library
-    in ``code``, this one if empty)."""
+    in ``code``, this one if empty; ``n_jobs`` of both loaders)."""
     loads = (("JAAD (folder)", "load_jaad", jaad_folder),
              ("PIE (scaled test files)", "load_pie", pie_folder))
     times = {name: [] for name, _, _ in loads}
     for _ in range(repeats):  # in turn, so that both see the same load
         for name, loader, folder in loads:
-            times[name].append(_load(folder, False, env, loader=loader, code=code)["wall_s"])
+            times[name].append(_load(folder, False, env, n_jobs, loader, code)["wall_s"])
     rows = []
     for name, _, folder in loads:
         mb = _megabytes(folder)
@@ -85,6 +85,14 @@ def per_mb_rows(jaad_folder, pie_folder, repeats, env, code="", label=""):
     for row in rows:
         row["vs_jaad"] = row["s_per_mb"] / rows[0]["s_per_mb"]
     return rows
+
+
+def _has_load_pie(code, env):
+    """Whether the library in ``code`` has ``load_pie`` (older commits have none)."""
+    check = (f"import sys; sys.path.insert(0, {str(code)!r}); import vrufeat.datasets as d; "
+             "print(hasattr(d, 'load_pie'))")
+    return subprocess.run([sys.executable, "-c", check], capture_output=True, text=True,
+                          env=env, check=True).stdout.strip() == "True"
 
 
 def _baseline_python_peak(env):
@@ -142,7 +150,9 @@ def main():
                 "tracks": cold[0]["tracks"], "load_average": load_before})
         pie_folder = write_scaled_pie(Path(tmp) / "pie")
         per_mb = per_mb_rows(folder / "JAAD", pie_folder, args.repeats, env)
-        if args.before:
+        per_mb += per_mb_rows(folder / "JAAD", pie_folder, args.repeats, env,
+                              label=", n_jobs=1", n_jobs=1)
+        if args.before and _has_load_pie(code, env):
             per_mb += per_mb_rows(folder / "JAAD", pie_folder, args.repeats, env, code,
                                   f", before ({args.before})")
         idle_mb = _baseline_python_peak(env)
@@ -176,7 +186,10 @@ def main():
              f"imports vrufeat peaks at {idle_mb:.0f} MB); `load_average`: the machine's "
              "(shared) before the row. Targets: cold <= 8x xz, cached <= 1 s, peak < 600 MB."
              "\n\nload_pie against load_jaad per MB of annotation XML, both from folders, "
-             "default arguments, in the same run (target: PIE within 2x):")
+             "in the same run, with the default arguments and parsing in one process "
+             "(`n_jobs=1`: the parsers' own speed; the scaled PIE files are 4 videos, one "
+             "of them 49% of the XML, so parallel parsing cannot split them as evenly as "
+             "JAAD's 346; target: PIE within 2x):")
     print(table)
     print(notes)
     print(pie)
