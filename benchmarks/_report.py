@@ -64,6 +64,21 @@ def write_results(name, payload):
     return path
 
 
+def read_results(name):
+    """The payload :func:`write_results` recorded in ``results/<name>.json``.
+
+    For a benchmark's ``--replot``: its figures drawn again from the recorded
+    numbers, where only the drawing changed.
+
+    Examples
+    --------
+    >>> from benchmarks._report import read_results
+    >>> read_results("loading")["benchmark"]
+    'loading'
+    """
+    return json.loads((RESULTS_DIR / f"{name}.json").read_text())
+
+
 def write_figure(name, stem, draw, caption, size=(6.4, 4.0)):
     """Draw a PNG figure next to ``results/<name>.json`` and return its RESULTS.md embed.
 

@@ -10,10 +10,11 @@ VRUNet's settings of ``VRUNET_VARIANTS`` that way, each with ``random_state=0`` 
 per fold with each configuration's ratio to the dedicated model on the same folds.
 Val and test are not read. Run::
 
-    python -m benchmarks.jaad_trajectory_cv [--quick] [--archive PATH] [--n-jobs 2]
+    python -m benchmarks.jaad_trajectory_cv [--quick] [--archive PATH] [--n-jobs 2] [--replot]
 
 (about 50 minutes on 2 cores with ``--n-jobs 2``; ``--quick`` is a smoke run on a
-subset that writes nothing).
+subset that writes nothing; ``--replot`` draws the figure again from the recorded
+numbers, where only its drawing changed).
 """
 
 
@@ -23,8 +24,8 @@ from sklearn.model_selection import GroupKFold
 
 from benchmarks._common import (EGO_COLUMN, JAAD_ARCHIVE, TRAIN_STRIDE, VRUNET_CPU, VRUNET_MLP,
                                 Run, parser)
-from benchmarks._report import (legend_below, markdown_table, write_figure, write_results,
-                                write_section)
+from benchmarks._report import (legend_below, markdown_table, read_results, write_figure,
+                                write_results, write_section)
 from estimators import BoxTrajectoryRegressor, VRUNetEstimator
 from vrufeat.datasets import load_jaad
 from vrufeat.metrics import trajectory_errors
@@ -107,16 +108,20 @@ def main(argv=None):
     p = parser(__doc__, quick="smoke run on a subset; writes nothing")
     p.add_argument("--archive", default=str(JAAD_ARCHIVE), help="JAAD annotations")
     p.add_argument("--n-jobs", type=int, default=2, help="parallel fits")
+    p.add_argument("--replot", action="store_true",
+                   help="draw the figure again from the recorded results/"
+                        "jaad_trajectory_cv.json, fitting nothing (RESULTS.md is kept)")
     args = p.parse_args(argv)
+    if args.replot:
+        _, groups = train_windows(args.archive)
+        print(figure(read_results("jaad_trajectory_cv")["rows"], groups))
+        return
     with Run() as run:
         windows, groups, folds, scores, rows = cross_validate(args)
     wall = run.wall_s
     md = markdown(windows, groups, folds, rows)
     if not args.quick:
-        videos = len(np.unique(groups)) // N_FOLDS
-        md += write_figure("jaad_trajectory_cv", "folds", draw_folds(rows, N_FOLDS, videos),
-                           "MSE_1.5 of each held-out fold of train videos, per configuration",
-                           size=(8.0, 5.4))
+        md += figure(rows, groups)
     print(md)
     if args.quick:
         return
@@ -128,15 +133,28 @@ def main(argv=None):
     write_section("jaad_trajectory_cv", md, wall)
 
 
+def figure(rows, groups):
+    """Draw the folds figure of the summary ``rows``; its RESULTS.md embed."""
+    videos = len(np.unique(groups)) // N_FOLDS
+    return write_figure("jaad_trajectory_cv", "folds", draw_folds(rows, N_FOLDS, videos),
+                        "MSE_1.5 of each held-out fold of train videos, per configuration",
+                        size=(8.0, 5.4))
+
+
+def train_windows(archive):
+    """The windows of JAAD's train split and their videos."""
+    sw = SlidingWindow.trajectory_benchmark("jaad").set_params(stride=TRAIN_STRIDE)
+    windows = sw.transform(load_jaad(archive, subset="all", split="train"))
+    return windows, np.asarray(windows.groups)
+
+
 def cross_validate(args):
     """The train windows, their videos, the folds, the per-fold errors and the summary rows."""
-    sw = SlidingWindow.trajectory_benchmark("jaad").set_params(stride=TRAIN_STRIDE)
-    windows = sw.transform(load_jaad(args.archive, subset="all", split="train"))
+    windows, groups = train_windows(args.archive)
     if args.quick:
-        keep = np.random.default_rng(0).choice(len(windows), min(len(windows), 600),
-                                               replace=False)
-        windows = windows[np.sort(keep)]
-    groups = np.asarray(windows.groups)
+        keep = np.sort(np.random.default_rng(0).choice(len(windows), min(len(windows), 600),
+                                                       replace=False))
+        windows, groups = windows[keep], groups[keep]
     folds = list(GroupKFold(N_FOLDS).split(groups, groups=groups))
     specs = configs(args.quick)
     print(f"windows: {len(windows)} of {len(np.unique(groups))} train videos, "
