@@ -66,11 +66,17 @@ def timed(clocks, repeats):
 BEFORE = """
 import contextlib, pickle, sys, time
 sys.path.insert(0, sys.argv[1])  # the library of another commit, before this checkout's
+import numpy as np
 import torch
+from skorch.helper import SliceDict
 from estimators import VRUNetEstimator
 torch.set_num_threads(1)
 with open(sys.argv[2], "rb") as f:
     X_fit, y_fit, frame, modalities = pickle.load(f)
+# The frame's one scene window, shared by its pedestrians as in this run (np.broadcast_to).
+n = len(frame["box"])
+frame = SliceDict(**dict(frame, scene=np.broadcast_to(frame["scene"],
+                                                   (n,) + frame["scene"].shape)))
 with contextlib.redirect_stdout(sys.stderr):  # stdout carries the times
     net = VRUNetEstimator(modalities=modalities, max_epochs=1, random_state=0).fit(X_fit,
                                                                                  y_fit)
@@ -83,11 +89,14 @@ for _ in sys.stdin:
 
 class BeforeClock:
     """A clock of ``predict_all`` of git commit ``ref``'s VRUNet at its defaults, fitted
-    as this run's in a child process (one torch thread), on the same frame."""
+    as this run's in a child process (one torch thread), on the same frame (whose scene
+    window its pedestrians share)."""
 
     def __init__(self, ref, folder, X_fit, y_fit, frame):
         code = export_library(ref, Path(folder) / "before", ("vrufeat", "estimators"))
         data = Path(folder) / "frame.pkl"
+        # The scene window once: pickled, a broadcast one would become a copy per pedestrian.
+        frame = dict(frame, scene=frame["scene"][0])
         data.write_bytes(pickle.dumps((X_fit, y_fit, frame, MODALITIES)))
         self.child = subprocess.Popen([sys.executable, "-c", BEFORE, str(code), str(data)],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE,
