@@ -86,10 +86,10 @@ class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
         left leg exchanged). Training then also sees each window with its
         features so permuted (twice the windows per epoch, each copy in the
         same early-stopping group as its window); prediction is unchanged. On
-        synthetic pose it raised the default ensemble's gait AP on
-        independent videos by .002-.015 at 35 to 267 training videos, and
-        by that the margin over the linear baseline to .002-.023
-        (``benchmarks/gait_learning_curve.py``).
+        synthetic pose it changed the default ensemble's gait AP on
+        independent videos by -.003 to +.007 at 35 to 267 training videos,
+        within the spread of two seeds; with it the margin over the linear
+        baseline was -.001 to +.023 (``benchmarks/gait_learning_curve.py``).
     device : str, default="cpu"
         Torch device.
     random_state : int, RandomState instance or None, default=None
