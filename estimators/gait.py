@@ -88,7 +88,7 @@ class GaitClassifier(LinearMemberMixin, ClassifierMixin, BaseNetClassifier):
         same early-stopping group as its window); prediction is unchanged. On
         synthetic pose it changed the default ensemble's gait AP on
         independent videos by -.003 to +.007 at 35 to 267 training videos,
-        within the spread of two seeds; with it the margin over the linear
+        about as much as two seeds differ (up to .011); with it the margin over the linear
         baseline was -.001 to +.023 (``benchmarks/gait_learning_curve.py``).
     device : str, default="cpu"
         Torch device.
