@@ -26,7 +26,8 @@ SECTIONS = [
      "The paper's modular models, VRUNet and the trajectory models "
      "(:doc:`guide/models`).",
      ["estimators", "estimators.trajectory", "estimators.nn", "estimators.nn.resnet1d",
-      "estimators.nn.vrunet", "estimators.nn.trajectory", "estimators.nn.mirror"]),
+      "estimators.nn.vrunet", "estimators.nn.lstm", "estimators.nn.trajectory",
+      "estimators.nn.mirror"]),
     ("Pretrained models",
      "The models shipped inside the package, their model cards, and all of them as one "
      "model for streaming (:doc:`guide/deployment`).",

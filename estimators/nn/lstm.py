@@ -18,8 +18,8 @@ def repeated_input_lstm(lstm, x, state, steps):
     lstm : torch.nn.LSTM
         Unidirectional, ``batch_first=True``, with biases, without ``proj_size``, in
         evaluation mode (no dropout between layers).
-    x : tensor (B, input_size)
-        The input of every step.
+    x : tensor
+        The input of every step, ``(B, input_size)``.
     state : tuple of tensor
         Initial ``(h, c)``, each ``(num_layers, B, hidden_size)``.
     steps : int
@@ -27,8 +27,9 @@ def repeated_input_lstm(lstm, x, state, steps):
 
     Returns
     -------
-    tensor (B, steps, hidden_size)
-        The last layer's outputs, equal to ``nn.LSTM``'s up to rounding.
+    tensor
+        The last layer's outputs ``(B, steps, hidden_size)``, equal to ``nn.LSTM``'s up
+        to rounding.
 
     Examples
     --------
