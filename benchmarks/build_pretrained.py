@@ -211,7 +211,11 @@ def _held_out_ap(model, tasks, held):
             for t, p in zip(tasks, proba)}
 
 
-def build_pose(task, quick):
+def pose_data(quick):
+    """What both pose models are trained and scored on: synthetic training and held-out
+    windows, and the real people of vtest.avi with their box-derived labels."""
+    from vrufeat.video import video_info
+
     n_train, n_held = (20, 10) if quick else (N_SYNTHETIC, N_HELD_OUT)
     sw = SlidingWindow(obs_len=POSE_OBS, horizon=0, stride=POSE_STRIDE)
     # With every window mirrored too (flip_horizontal), so that a mirrored person gets the
@@ -219,12 +223,18 @@ def build_pose(task, quick):
     train = augment(sw.transform(make_pedestrians(n_train, pose_noise="mediapipe",
                                                   random_state=SEED)), flip=True)
     held = sw.transform(make_pedestrians(n_held, pose_noise="mediapipe", random_state=SEED + 1))
-    from vrufeat.video import video_info
     video = fetch_vtest()
     info = video_info(video)
     fps, size = info["fps"], tuple(info["image_size"])
     rows_gt, pose = pose_transfer.gt_pose(video, pose_transfer.GT)
     real = pose_transfer.real_tracks(rows_gt, pose, size, fps, pose_transfer.RULE)
+    return {"n_train": n_train, "n_held": n_held, "train": train, "held": held,
+            "real": real, "fps": fps, "size": size}
+
+
+def build_pose(task, data, quick):
+    n_train, n_held, train, held, real, fps, size = (data[k] for k in (
+        "n_train", "n_held", "train", "held", "real", "fps", "size"))
     tasks = ("gait",) if task == "gait" else ("attention", "orientation")
     models = pose_models(task, 2 if quick else 10)
     shipped_name, baseline = list(models)
@@ -337,10 +347,12 @@ def main(argv=None):
         out_dir = Path(tempfile.mkdtemp())
     with Run() as run:
         splits = {s: load_jaad(args.archive, subset="all", split=s) for s in ("train", "test")}
+        pose = pose_data(args.quick)
         built = {"crossing": build_crossing(splits, args.quick),
                  "trajectory": build_trajectory(splits, args.quick),
-                 "gait": build_pose("gait", args.quick),
-                 "attention_orientation": build_pose("attention_orientation", args.quick)}
+                 "gait": build_pose("gait", pose, args.quick),
+                 "attention_orientation": build_pose("attention_orientation", pose,
+                                                     args.quick)}
         cards = [save(name, model, info, out_dir) for name, (model, info) in built.items()]
     md = _markdown(cards, run.wall_s)
     print(md)

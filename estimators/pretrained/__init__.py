@@ -195,14 +195,14 @@ class PretrainedModels(BaseEstimator):
 
     def fit(self, X=None, y=None):
         """Load the shipped models (``X`` and ``y`` are ignored). Returns self."""
-        shipped = available()
+        shipped = {n: card(n) for n in available()}
         chosen = list(self.names) if self.names is not None else [
-            n for n in shipped if self.pose or "pose" not in card(n)["inputs"]]
+            n for n, c in shipped.items() if self.pose or "pose" not in c["inputs"]]
         unknown = sorted(set(chosen) - set(shipped))
         if unknown or not chosen:
             raise ValueError(f"unknown pretrained models {unknown or chosen}; shipped: "
                              f"{', '.join(shipped)}")
-        cards = {n: card(n) for n in chosen}
+        cards = {n: shipped[n] for n in chosen}
         if not self.pose and any("pose" in c["inputs"] for c in cards.values()):
             raise ValueError("pose=False, but some of the chosen models read pose")
         domains = {(c["fps"], tuple(c["image_size"])) for c in cards.values()}
