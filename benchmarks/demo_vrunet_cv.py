@@ -6,14 +6,15 @@ cross-validation over the train videos only (groups: the windows' videos), at th
 demo's windows (behaviour pedestrians, 30 observed frames, horizon 30, stride 5) and
 epochs (30), with two seeds. Beside them: the demo's baselines (pooled boxes with
 gradient boosting for gait and crossing, ``GaitClassifier`` for gait,
-``ConstantVelocity`` for the trajectory), the demo's two earlier VRUNet settings,
+``ConstantVelocity`` for the trajectory), the demo's three earlier VRUNet settings,
 and logistic regression on the temporal statistics of VRUNet's own box features
 (what ``box_stats`` feeds its heads: how much of each task a linear read-out of them
-gets). Run::
+gets). Boosting and the last two VRUNet settings are also scored over 4 folds, whose
+models train on about 3/4 of the videos instead of 2/3. Run::
 
     python -m benchmarks.demo_vrunet_cv [--quick]
 
-(about 10 to 16 minutes on 2 shared cores: GaitClassifier's fits take half of it).
+(about 12 to 18 minutes on 2 shared cores: GaitClassifier's fits take half of it).
 """
 
 import numpy as np
@@ -60,9 +61,21 @@ def _second_vrunet(seed):
                                                 filters=64, hidden=64)
 
 
+def _third_vrunet(seed):
+    """The demo's third settings: the current ones without the box's shape, with every
+    frame's place and heads 128 wide."""
+    return demo_vrunet(EPOCHS, seed).set_params(box_shape=False, box_place="every",
+                                                head_hidden=128)
+
+
+THIRD = "VRUNet (third demo: no box_shape, every frame's place, heads 128)"
 VRUNETS = {"VRUNet (first demo: box + context, balanced)": _first_vrunet,
            "VRUNet (second demo: width 64, plateau, no box_stats)": _second_vrunet,
+           THIRD: _third_vrunet,
            DEMO: lambda seed: demo_vrunet(EPOCHS, seed)}
+#: Folds of the second, smaller CV (more train videos per fold) and its models.
+MORE_FOLDS = 4
+MORE_FOLDS_MODELS = ((GBM, (0,)), (THIRD, SEEDS), (DEMO, SEEDS))
 
 
 def _pooled_vrunet_features(windows):
@@ -139,9 +152,48 @@ def record(quick, run):
     windows = SlidingWindow.paper(obs_len=30).set_params(stride=5).transform(
         load_sample(subset="beh", split="train"))
     n_videos = len(np.unique(windows.groups))
-    folds = list(GroupKFold(3).split(np.zeros(len(windows)), groups=windows.groups))
     runs = [(GBM, (0,)), (RESNET, SEEDS), (LINEAR, (0,)), (CV, (0,)),
             *((name, SEEDS) for name in VRUNETS)]
+    rows, means, on_hard = _cross_validate(windows, 3, runs, quick)
+    if quick:
+        return
+    more_rows, more_means, _ = _cross_validate(windows, MORE_FOLDS, MORE_FOLDS_MODELS, quick)
+    write_results(NAME, {"folds": 3, "windows": len(windows), "videos": int(n_videos),
+                         "rows": rows, f"rows_{MORE_FOLDS}_folds": more_rows})
+    parts, lost = _verdict(means)
+    summary = (f"The demo's VRUNet is the weakest model on {', '.join(lost)} here"
+               if lost else "The demo's VRUNet is not the weakest model on any task here")
+    gait_reason = (
+        " Gait is not won on these inputs: on the fold whose held-out videos include "
+        "video_0001 (105 windows of walkers and standers in one scene) the gait AP is "
+        + ", ".join(f"{ap:.3f} for {name}" for name, ap in on_hard.items())
+        + " (mean over seeds): most of the networks' shortfall and spread on gait is "
+        "that fold, where a linear read-out of the same box statistics fails too."
+        if "gait AP" in lost else "")
+    crossing_reason = (
+        f" Over {MORE_FOLDS} folds (each model trained on about {MORE_FOLDS - 1}/{MORE_FOLDS} "
+        "of the videos, second table) crossing AP "
+        "and gait AP are " + ", ".join(
+            f"{more_means[name, 'crossing']:.3f} and {more_means[name, 'gait']:.3f} for {name}"
+            for name, _ in MORE_FOLDS_MODELS) + "."
+        if "crossing AP" in lost else "")
+    write_section(NAME, (
+        f"Grouped 3-fold CV over the JAAD sample's {n_videos} train videos "
+        f"({len(windows)} windows, stride 5, 30 epochs; every model reads the same "
+        "windows' boxes and nothing else): mean ± std (min-max) over folds and seeds of "
+        "gait and crossing AP and the 1 s trajectory MSE (px^2); networks with seeds "
+        f"{SEEDS}. The demo's VRUNet settings were chosen from such runs "
+        f"(`estimators.demo.demo_vrunet`). {summary}: " + "; ".join(parts) + "."
+        + gait_reason + crossing_reason + "\n\n"
+        + markdown_table(rows, ["model", "seeds", *CLASS_TASKS, "mse_1.0"])
+        + f"\n\nThe same windows over {MORE_FOLDS} grouped folds:\n\n"
+        + markdown_table(more_rows, ["model", "seeds", *CLASS_TASKS, "mse_1.0"])), run.wall_s)
+
+
+def _cross_validate(windows, n_folds, runs, quick):
+    """Rows of the table, means per ``(model, key)`` and gait AP on the hard fold, of the
+    ``(model, seeds)`` of ``runs`` over ``n_folds`` grouped folds."""
+    folds = list(GroupKFold(n_folds).split(np.zeros(len(windows)), groups=windows.groups))
     # The fold whose held-out videos include video_0001 (see the gait note below).
     hard = next(i for i, (_, b) in enumerate(folds) if "video_0001" in windows.groups[b])
     rows, means, on_hard = [], {}, {}
@@ -159,29 +211,7 @@ def record(quick, run):
                 means[name, key] = float(np.mean(values))
         rows.append(row)
         print(row, flush=True)
-    if quick:
-        return
-    write_results(NAME, {"folds": 3, "windows": len(windows), "videos": int(n_videos),
-                         "rows": rows})
-    parts, lost = _verdict(means)
-    summary = (f"The demo's VRUNet is the weakest model on {', '.join(lost)} here"
-               if lost else "The demo's VRUNet is not the weakest model on any task here")
-    gait_reason = (
-        " Gait is not won on these inputs: on the fold whose held-out videos include "
-        "video_0001 (105 windows of walkers and standers in one scene) the gait AP is "
-        + ", ".join(f"{ap:.3f} for {name}" for name, ap in on_hard.items())
-        + " (mean over seeds): most of the networks' shortfall and spread on gait is "
-        "that fold, where a linear read-out of the same box statistics fails too."
-        if "gait AP" in lost else "")
-    write_section(NAME, (
-        f"Grouped 3-fold CV over the JAAD sample's {n_videos} train videos "
-        f"({len(windows)} windows, stride 5, 30 epochs; every model reads the same "
-        "windows' boxes and nothing else): mean ± std (min-max) over folds and seeds of "
-        "gait and crossing AP and the 1 s trajectory MSE (px^2); networks with seeds "
-        f"{SEEDS}. The demo's VRUNet settings were chosen from such runs "
-        f"(`estimators.demo.demo_vrunet`). {summary}: " + "; ".join(parts) + "."
-        + gait_reason + "\n\n"
-        + markdown_table(rows, ["model", "seeds", *CLASS_TASKS, "mse_1.0"])), run.wall_s)
+    return rows, means, on_hard
 
 
 if __name__ == "__main__":

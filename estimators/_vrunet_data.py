@@ -12,18 +12,21 @@ from ._base import BatchDataset, _as_tensors
 
 
 #: Box features whose sign flips in a mirrored window (x of boxes relative to the last box,
-#: x of frame differences, centre x relative to the image centre): never mean-centred.
-_MIRROR_SIGNED = [0, 2, 4, 6, 8]
+#: x of frame differences; and the centre x relative to the image centre, the fourth
+#: feature from the end): never mean-centred.
+_MIRROR_SIGNED = [0, 2, 4, 6]
 #: Pairs that swap in a mirrored window: standardised with one shared scale.
 _MIRROR_PAIRS = [(0, 2), (4, 6)]
 
 
-def box_features(box, image_size):
-    """VRUNet's 12 box features per frame of observed boxes ``(n, T, 4)`` in pixels.
+def box_features(box, image_size, shape=False):
+    """VRUNet's 12 (or 14) box features per frame of observed boxes ``(n, T, 4)`` in pixels.
 
     The boxes relative to the last observed box and their frame-to-frame
     differences, both divided by the last box's height (near and far
-    pedestrians look alike), then the centre of each box relative to the
+    pedestrians look alike); with ``shape``, the box's aspect ratio (width
+    over height, which a walker's stride makes oscillate) and the change of
+    its log height per frame; then the centre of each box relative to the
     image centre and its size, as fractions of the image. Mirroring a window
     left-right mirrors these features as
     :func:`estimators.nn.mirror.mirror_box_features` does.
@@ -34,10 +37,12 @@ def box_features(box, image_size):
         Boxes x1, y1, x2, y2 in pixels.
     image_size : tuple of int, or array-like of shape (n, 2)
         Width and height of the frames, or of each window's frames.
+    shape : bool, default=False
+        Whether to add the two shape features.
 
     Returns
     -------
-    ndarray of shape (n, T, 12)
+    ndarray of shape (n, T, 12), or (n, T, 14) with ``shape``
 
     Examples
     --------
@@ -57,7 +62,12 @@ def box_features(box, image_size):
                     (box[..., 1] + box[..., 3]) / (2 * height) - 0.5,
                     (box[..., 2] - box[..., 0]) / width,
                     (box[..., 3] - box[..., 1]) / height], axis=-1)
-    return np.concatenate([rel, vel, pos], axis=2)
+    if not shape:
+        return np.concatenate([rel, vel, pos], axis=2)
+    box_w, box_h = box[..., 2] - box[..., 0], np.maximum(box[..., 3] - box[..., 1], 1.0)
+    log_h = np.log(box_h)
+    growth = np.diff(log_h, axis=1, prepend=log_h[:, :1])
+    return np.concatenate([rel, vel, (box_w / box_h)[..., None], growth[..., None], pos], axis=2)
 
 
 def mirror_standardisation(feats):
@@ -78,9 +88,10 @@ def mirror_standardisation(feats):
     flat = feats.reshape(-1, feats.shape[-1])
     mean = flat.mean(axis=0)
     scale = flat.std(axis=0)
-    mean[_MIRROR_SIGNED] = 0.0
+    signed = _MIRROR_SIGNED + [flat.shape[1] - 4]
+    mean[signed] = 0.0
     rms = np.sqrt(np.mean(np.square(flat), axis=0))
-    scale[_MIRROR_SIGNED] = rms[_MIRROR_SIGNED]
+    scale[signed] = rms[signed]
     for a, b in _MIRROR_PAIRS:
         scale[[a, b]] = np.sqrt((rms[a] ** 2 + rms[b] ** 2) / 2)
     return mean, scale + 1e-6

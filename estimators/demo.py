@@ -51,18 +51,19 @@ def demo_vrunet(max_epochs=30, random_state=0):
     # (probably by hiding the side of the road) and balanced class weights cost
     # crossing AP; the "mlp" decoder trains the path in 30 epochs where the LSTM
     # decoder does not. The heads read the box features' statistics over the
-    # window (box_stats), from which a linear model reads gait and crossing,
-    # and a cosine schedule ends training at a small learning rate, where the
-    # plateau schedule left the held-out APs jumping from epoch to epoch (seed 0,
-    # one fold's crossing AP at epochs 40, 45, 50, 55: 0.75, 0.51, 0.49, 0.71);
-    # widths of 32 then did as well as 64. Gait stays below
-    # gradient boosting and GaitClassifier (benchmarks/RESULTS.md, demo_vrunet_cv);
-    # crossing is above boosting in that CV, and on the test videos within the
-    # spread of the CV's folds and seeds below it (0.753 against 0.769, seed 0).
+    # window (box_stats), and a cosine schedule ends training at a small learning
+    # rate, where the plateau schedule left the held-out APs jumping from epoch to
+    # epoch (seed 0, one fold's crossing AP at epochs 40, 45, 50, 55: 0.75, 0.51,
+    # 0.49, 0.71). Gait was the weakest task until the box's shape joined its
+    # features (box_shape: gradient boosting reads gait from the aspect ratio),
+    # with the box's place at the last frame only and heads 32 wide: CV gait AP
+    # 0.802 -> 0.907 over 5 seeds; crossing AP fell there (0.741 -> 0.651) and on
+    # 4 folds tied boosting, and rose on the test videos (RESULTS.md,
+    # demo_vrunet_cv).
     return VRUNetEstimator(modalities=("box",), max_epochs=max_epochs, lr=3e-3,
-                           lr_schedule="cosine", filters=32, hidden=32, dropout=0.5,
-                           box_stats=True, flip=False, traj_decoder="mlp",
-                           random_state=random_state)
+                           lr_schedule="cosine", filters=32, hidden=32, head_hidden=32,
+                           dropout=0.5, box_stats=True, box_shape=True, box_place="last",
+                           flip=False, traj_decoder="mlp", random_state=random_state)
 
 
 def run(stride=5, max_epochs=30, random_state=0):

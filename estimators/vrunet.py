@@ -202,6 +202,10 @@ class VRUNetEstimator(BaseNetEstimator):
         trained on a few videos learns it more reliably from these statistics
         than through its LSTM (the demo's settings,
         ``benchmarks/demo_vrunet_cv.py``).
+    box_shape : bool, default=False
+        Add two features per frame to the box input: the box's aspect ratio
+        (width over height, which a walker's stride makes oscillate) and the
+        change of its log height per frame.
     dropout : float, default=0.0
         Dropout in the fully connected layers.
     image_size : tuple of int, default=(1920, 1080)
@@ -343,6 +347,7 @@ class VRUNetEstimator(BaseNetEstimator):
         "traj_hidden": [Interval(Integral, 1, None, closed="left")],
         "box_place": [StrOptions({"every", "last"})],
         "box_stats": ["boolean"],
+        "box_shape": ["boolean"],
         "dropout": [Interval(Real, 0, 1, closed="left")],
         "image_size": [tuple, list],
         "context_dropout": [Interval(Real, 0, 1, closed="left")],
@@ -361,7 +366,7 @@ class VRUNetEstimator(BaseNetEstimator):
                  scene_fc=(1024, 1024, 256, 256), scene_label_map="cityscapes",
                  context_columns=None, context_hidden=64, ego_speed=False, head_hidden=128,
                  traj_decoder="lstm", traj_hidden=256, box_place="every", box_stats=False,
-                 dropout=0.0,
+                 box_shape=False, dropout=0.0,
                  image_size=(1920, 1080), context_dropout=0.1, flip=True, flip_average=False,
                  early_stopping=False, validation_fraction=0.1, patience=10,
                  checkpoint_dir=None, inference_dtype="float32", device="cpu",
@@ -395,6 +400,7 @@ class VRUNetEstimator(BaseNetEstimator):
         self.traj_hidden = traj_hidden
         self.box_place = box_place
         self.box_stats = box_stats
+        self.box_shape = box_shape
         self.dropout = dropout
         self.image_size = image_size
         self.context_dropout = context_dropout
@@ -470,7 +476,9 @@ class VRUNetEstimator(BaseNetEstimator):
             box = check_boxes(X, self)
             self._entry(X, "box", reset, 3)
             last_box = box[:, -1]
-            feats = box_features(box, self._window_sizes(X, len(box)))
+            # After fit, the fitted statistics say which features the network reads.
+            shape = self.box_shape if reset else len(self.box_mean_) > 12
+            feats = box_features(box, self._window_sizes(X, len(box)), shape)
             if reset:
                 self.box_mean_, self.box_std_ = mirror_standardisation(feats)
             inputs["box"] = ((feats - self.box_mean_) / self.box_std_).astype(np.float32)

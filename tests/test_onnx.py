@@ -27,7 +27,9 @@ def windows():
     dict(modalities=("box", "context"), tasks=()),
     dict(modalities=("box", "context"), traj_decoder="mlp", traj_hidden=8),
     dict(modalities=("box",), box_stats=True),
-], ids=["all", "no-box-centre", "trajectory-only", "mlp-decoder", "box-stats"])
+    dict(modalities=("box",), box_stats=True, box_shape=True, box_place="last",
+         traj_decoder="mlp", traj_hidden=8),
+], ids=["all", "no-box-centre", "trajectory-only", "mlp-decoder", "box-stats", "demo"])
 def test_onnx_predictions_match_torch(windows, tmp_path, settings):
     net = VRUNetEstimator(**TINY, **settings).fit(windows.X, windows.y)
     path = net.export_onnx(tmp_path / "vrunet.onnx")

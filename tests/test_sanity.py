@@ -22,6 +22,7 @@ from sklearn.pipeline import make_pipeline
 from _sanity import FPS, SIZE, answers, mirror, path_speed, walk
 from estimators import (AttentionOrientationClassifier, BoxTrajectoryRegressor,
                         ConstantVelocity, DistractionSVC, GaitClassifier, VRUNetEstimator)
+from estimators.demo import demo_vrunet
 from vrufeat.boxes import BoxFeatures
 from vrufeat.datasets import CONTEXT, Track, TrackSet
 from vrufeat.temporal import TemporalPooling
@@ -67,6 +68,8 @@ def _vrunet():
 
 MODELS = {
     "vrunet": _vrunet,
+    "vrunet_demo": lambda: demo_vrunet(max_epochs=20, random_state=0).set_params(
+        tasks=("gait", "crossing")),
     "gait_resnet_boxes": lambda: make_pipeline(BoxFeatures(), GaitClassifier(
         max_epochs=10, width=8, n_members=1, class_weight="balanced", random_state=0)),
     "gait_boosting_boxes": lambda: make_pipeline(BoxFeatures(), TemporalPooling(),
@@ -74,8 +77,8 @@ MODELS = {
     "constant_velocity": lambda: ConstantVelocity(),
     "box_regressor": lambda: BoxTrajectoryRegressor(hidden=32, max_epochs=15, random_state=0),
 }
-GAIT = ("vrunet", "gait_resnet_boxes", "gait_boosting_boxes")
-PATHS = ("vrunet", "constant_velocity", "box_regressor")
+GAIT = ("vrunet", "vrunet_demo", "gait_resnet_boxes", "gait_boosting_boxes")
+PATHS = ("vrunet", "vrunet_demo", "constant_velocity", "box_regressor")
 
 
 @pytest.fixture(scope="module")

@@ -14,10 +14,11 @@ from sklearn.model_selection import GridSearchCV, GroupKFold
 from estimators import ConstantVelocity, VRUNetEstimator
 from estimators.trajectory import poly3_smooth
 from estimators.vrunet import bfloat16_runs_on
-from estimators.nn.mirror import mirror_pose, mirror_trajectory
+from estimators.nn.mirror import mirror_box_features, mirror_pose, mirror_trajectory
 from estimators.nn.resnet1d import temporal_stats
 from estimators.nn.vrunet import VRUNetLoss, VRUNetModule
-from estimators._vrunet_data import (VRUNetDataset, _distinct_windows, pose_features,
+from estimators._vrunet_data import (VRUNetDataset, _distinct_windows, box_features,
+                                     mirror_standardisation, pose_features,
                                      pose_standardisation, standardise_pose)
 from vrufeat.augment import flip_horizontal
 from vrufeat.boxes import mirror_boxes
@@ -493,14 +494,47 @@ def test_flip_mirrors_a_random_half_of_a_training_batch():
     torch.testing.assert_close(flipped[2][mirror], back[2][mirror])
 
 
+@pytest.mark.parametrize("shape", [False, True])
+def test_box_features_mirror_with_mirror_box_features(windows, shape):
+    box = np.asarray(windows.X["box"], dtype=np.float64)
+    before = box.copy()
+    feats = box_features(box, (1920, 1080), shape)
+    assert np.array_equal(box, before) and feats.shape[2] == (14 if shape else 12)
+    # Standardised features of the mirrored windows are the mirrored standardised ones.
+    mean, scale = mirror_standardisation(feats)
+    mirrored = box_features(mirror_boxes(box, 1920), (1920, 1080), shape)
+    expected = mirror_box_features(torch.from_numpy((feats - mean) / scale)).numpy()
+    np.testing.assert_allclose((mirrored - mean) / scale, expected, atol=1e-9)
+
+
+def test_box_shape_features_are_the_aspect_ratio_and_the_log_height_change():
+    box = np.array([[[100., 200., 140., 300.], [100., 190., 150., 310.]]])
+    feats = box_features(box, (1920, 1080), shape=True)
+    np.testing.assert_allclose(feats[0, :, 8], [0.4, 50 / 120])
+    np.testing.assert_allclose(feats[0, :, 9], [0.0, np.log(1.2)])
+    np.testing.assert_array_equal(feats[..., 10:], box_features(box, (1920, 1080))[..., 8:])
+
+
+def test_a_fitted_estimator_reads_the_box_features_it_was_fitted_with(windows):
+    est = VRUNetEstimator(modalities=("box",), box_shape=True, **TINY).fit(windows.X,
+                                                                           windows.y)
+    before = est.predict_all(windows.X)
+    after = est.set_params(box_shape=False).predict_all(windows.X)
+    np.testing.assert_array_equal(after["trajectory"], before["trajectory"])
+    assert len(est.box_mean_) == 14
+
+
 @pytest.mark.parametrize("decoder", ["lstm", "mlp"])
-def test_estimator_predictions_of_mirrored_windows_are_mirrored(windows, decoder):
+@pytest.mark.parametrize("shape", [False, True])
+def test_estimator_predictions_of_mirrored_windows_are_mirrored(windows, decoder, shape):
     est = VRUNetEstimator(modalities=("pose", "box"), traj_decoder=decoder, traj_hidden=8,
-                          flip_average=True, **TINY).fit(windows.X, windows.y)
+                          flip_average=True, box_shape=shape, box_stats=shape,
+                          box_place="last" if shape else "every",
+                          **TINY).fit(windows.X, windows.y)
     mirrored = flip_horizontal(windows)
     out, back = est.predict_all(windows.X), est.predict_all(mirrored.X)
     np.testing.assert_allclose(mirror_boxes(back["trajectory"], 1920), out["trajectory"],
-                               atol=1e-3)
+                               atol=1e-3, rtol=1e-4)  # float32 rounding of ~1000 px
     orientation = list(est.tasks_).index("orientation")
     np.testing.assert_allclose(back["proba"][orientation][:, [0, 1, 3, 2]],
                                out["proba"][orientation], atol=1e-5)

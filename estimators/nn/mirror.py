@@ -29,12 +29,13 @@ def mirror_box_groups(t):
 
 
 def mirror_box_features(t):
-    """Mirror VRUNet's 12 box features per frame (see ``estimators._vrunet_data.box_features``).
+    """Mirror VRUNet's box features per frame (see ``estimators._vrunet_data.box_features``).
 
     The first 8 (box relative to the last one and frame differences, over
-    its height) mirror as box groups; of the last 4 (centre x, centre y,
-    width, height as fractions of the image, the centre relative to the
-    image centre) the centre x changes sign.
+    its height) mirror as box groups; the shape features after them, if any,
+    stay; of the last 4 (centre x, centre y, width, height as fractions of
+    the image, the centre relative to the image centre) the centre x changes
+    sign.
 
     Examples
     --------
@@ -43,8 +44,9 @@ def mirror_box_features(t):
     >>> mirror_box_features(torch.arange(12.)).tolist()
     [-2.0, 1.0, -0.0, 3.0, -6.0, 5.0, -4.0, 7.0, -8.0, 9.0, 10.0, 11.0]
     """
-    order = [2, 1, 0, 3, 6, 5, 4, 7, 8, 9, 10, 11]
-    return _permuted(t, order, [-1.0, 1.0] * 4 + [-1.0, 1.0, 1.0, 1.0])
+    n_shape = t.shape[-1] - 12
+    order = [2, 1, 0, 3, 6, 5, 4, 7, *range(8, t.shape[-1])]
+    return _permuted(t, order, [-1.0, 1.0] * 4 + [1.0] * n_shape + [-1.0, 1.0, 1.0, 1.0])
 
 
 def mirror_pose(pose):

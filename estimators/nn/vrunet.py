@@ -9,9 +9,9 @@ from .resnet1d import STATS, MultiTaskCrossEntropy, temporal_stats
 
 #: Input modalities of VRUNet, in the order their encodings are fused.
 MODALITIES = ("pose", "box", "scene", "context")
-#: Leading box features per frame that describe motion (the box relative to the last one
-#: and its frame difference); the rest place the box in the image.
-BOX_MOTION = 8
+#: Trailing box features per frame that place the box in the image; those before them
+#: describe its motion (the box relative to the last one, its frame difference, its shape).
+BOX_PLACE = 4
 
 
 class ConvEmbedding(nn.Module):
@@ -192,8 +192,8 @@ class VRUNetModule(nn.Module):
     modalities : tuple of str, default=("pose", "box", "scene")
         Non-empty subset of ``MODALITIES``.
     box_features : int, default=12
-        Values per frame of the box input: ``BOX_MOTION`` motion features,
-        then the box's place in the image.
+        Values per frame of the box input: motion features, then the
+        ``BOX_PLACE`` that place the box in the image.
     box_place : {"every", "last"}, default="every"
         Frames whose place in the image the box encoder reads: every frame
         (the paper's input), or the last only (the places of the earlier
@@ -316,8 +316,8 @@ class VRUNetModule(nn.Module):
             nn.Sequential(nn.Linear(fused, head_hidden), nn.ReLU(), nn.Dropout(dropout),
                           nn.Linear(head_hidden, k)) for k in n_classes)
         if horizon > 0 and traj_decoder == "mlp":
-            motion = min(box_features, BOX_MOTION)  # every frame's; the place: the last's
-            width = {"box": obs_len * motion + box_features - motion,
+            # Every frame's motion; the place: the last's.
+            width = {"box": obs_len * (box_features - BOX_PLACE) + BOX_PLACE,
                      "context": obs_len * context_features}
             flat = fused + sum(width[m] for m in self.traj_windows)
             self.traj_mlp = nn.Sequential(_mlp([flat, traj_hidden, traj_hidden], dropout),
@@ -328,6 +328,12 @@ class VRUNetModule(nn.Module):
             self.traj_decoder = nn.LSTM(fused, hidden, num_layers=lstm_layers,
                                         batch_first=True)
             self.traj_out = nn.Linear(hidden, traj_dim)
+
+    @property
+    def box_motion(self):
+        """Box features per frame that describe motion (read from the box encoder, so that
+        modules pickled before the shape features existed know it too)."""
+        return self.encoders["box"].embedding.convs[0].in_channels - BOX_PLACE
 
     def _traj_windows(self, inputs):
         """The flattened windows the "mlp" decoder reads besides the fused encoding.
@@ -341,7 +347,7 @@ class VRUNetModule(nn.Module):
         for m in self.traj_windows:
             if m == "box":
                 box = inputs["box"]
-                parts += [box[..., :BOX_MOTION].flatten(1), box[:, -1, BOX_MOTION:]]
+                parts += [box[..., :self.box_motion].flatten(1), box[:, -1, self.box_motion:]]
             else:
                 parts.append(inputs[m].flatten(1))
         return parts
@@ -349,9 +355,9 @@ class VRUNetModule(nn.Module):
     def _encoder_box(self, box):
         """The box encoder's input ``(B, T, 1, box_features)``, with ``box_place``'s places."""
         if self.box_place == "last":
-            place = box[..., BOX_MOTION:]
+            place = box[..., self.box_motion:]
             place = torch.cat([torch.zeros_like(place[:, :-1]), place[:, -1:]], dim=1)
-            box = torch.cat([box[..., :BOX_MOTION], place], dim=2)
+            box = torch.cat([box[..., :self.box_motion], place], dim=2)
         return box.unsqueeze(2)
 
     def _encode_scene(self, scene, scene_id):
