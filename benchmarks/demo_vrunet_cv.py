@@ -55,17 +55,17 @@ def _first_vrunet(seed):
                            flip_average=True, random_state=seed)
 
 
-def _second_vrunet(seed):
-    """The demo's second settings: the current ones without box_stats and cosine, width 64."""
-    return demo_vrunet(EPOCHS, seed).set_params(box_stats=False, lr_schedule="plateau",
-                                                filters=64, hidden=64)
-
-
 def _third_vrunet(seed):
     """The demo's third settings: the current ones without the box's shape, with every
     frame's place and heads 128 wide."""
     return demo_vrunet(EPOCHS, seed).set_params(box_shape=False, box_place="every",
                                                 head_hidden=128)
+
+
+def _second_vrunet(seed):
+    """The demo's second settings: the third ones without box_stats and cosine, width 64."""
+    return _third_vrunet(seed).set_params(box_stats=False, lr_schedule="plateau",
+                                          filters=64, hidden=64)
 
 
 THIRD = "VRUNet (third demo: no box_shape, every frame's place, heads 128)"
