@@ -202,11 +202,12 @@ def _cell(row, column):
 
 
 def _clip():
-    """The bundled clip and its HOG detections to track, or None where they are absent."""
+    """The bundled clip and its detections to track, or None where they are absent."""
     video, detections = load_sample_video(return_detections=True)
     if not (video.is_file() and detections.is_file()):
         return None
-    # The clip's HOG detections, associated by the tracker; no pose estimator needed.
+    # The clip's recorded detections (the command line's default detector), associated by
+    # the tracker; no pose estimator needed.
     return "the bundled clip (vtest.avi, 40 frames)", video, MOTDetections(detections), \
         "bytetrack", None
 

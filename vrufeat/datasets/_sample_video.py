@@ -9,7 +9,7 @@ from ._cache import cache_dir
 _DATA = Path(__file__).resolve().parent / "data"
 #: The bundled clip (mp4v, 768x576, 10 fps; ``vtest_clip.NOTICE`` says where it comes from).
 SAMPLE_VIDEO_PATH = _DATA / "vtest_clip.mp4"
-#: HOG people detections of the clip in MOT Challenge ``det.txt`` format.
+#: The default detector's people in the clip (``ForegroundDetector()``), a MOT ``det.txt``.
 SAMPLE_DETECTIONS_PATH = _DATA / "vtest_clip_det.txt"
 #: Where Debian's ``opencv-doc`` package puts OpenCV's sample video.
 DEBIAN_VTEST = Path("/usr/share/doc/opencv-doc/examples/data/vtest.avi")
@@ -20,7 +20,9 @@ def load_sample_video(return_detections=False):
 
     The clip is frames 0-39 of ``vtest.avi``, the sample video distributed
     with OpenCV's sources (768x576, 10 fps), re-encoded as mp4v. Beside it
-    lie OpenCV's HOG people detections of the clip as a MOT Challenge
+    lie the people that the command line's default detector
+    (:class:`vrufeat.video.ForegroundDetector`: OpenCV's HOG on the moving
+    parts, boxes cut to the person) found in the clip, as a MOT Challenge
     ``det.txt``, so that :func:`vrufeat.video.track_video` runs on it with
     :class:`vrufeat.video.MOTDetections` where the installed OpenCV has no
     HOG detector.
