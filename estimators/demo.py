@@ -225,6 +225,9 @@ def _synthetic_clip(n_frames=60, size=(960, 540)):
 def stream_video(model, path):
     """Run ``model`` frame by frame (``VideoPredictor``) over a clip; write the annotated mp4.
 
+    Each person is labelled with the model's gait class and its probability
+    (only the id where the model has no gait head).
+
     Parameters
     ----------
     model : VRUNetEstimator
@@ -244,7 +247,9 @@ def stream_video(model, path):
     # first box, so that every track gets predictions from its first frame.
     video = VideoPredictor(model, detector, tracker, pose_estimator=None, pad=True,
                            max_gap=2)
-    result = video.run(frames, fps=fps, output=path, progress=False)
+    # Labelled with gait: the most confident task would mostly be distraction's near-certain
+    # "no phone" (JAAD's phone labels are rare).
+    result = video.run(frames, fps=fps, output=path, progress=False, label="gait")
     return source, result.n_frames
 
 
