@@ -329,12 +329,6 @@ class VRUNetModule(nn.Module):
                                         batch_first=True)
             self.traj_out = nn.Linear(hidden, traj_dim)
 
-    @property
-    def box_motion(self):
-        """Box features per frame that describe motion (read from the box encoder, so that
-        modules pickled before the shape features existed know it too)."""
-        return self.encoders["box"].embedding.convs[0].in_channels - BOX_PLACE
-
     def _traj_windows(self, inputs):
         """The flattened windows the "mlp" decoder reads besides the fused encoding.
 
@@ -347,7 +341,7 @@ class VRUNetModule(nn.Module):
         for m in self.traj_windows:
             if m == "box":
                 box = inputs["box"]
-                parts += [box[..., :self.box_motion].flatten(1), box[:, -1, self.box_motion:]]
+                parts += [box[..., :-BOX_PLACE].flatten(1), box[:, -1, -BOX_PLACE:]]
             else:
                 parts.append(inputs[m].flatten(1))
         return parts
@@ -355,9 +349,9 @@ class VRUNetModule(nn.Module):
     def _encoder_box(self, box):
         """The box encoder's input ``(B, T, 1, box_features)``, with ``box_place``'s places."""
         if self.box_place == "last":
-            place = box[..., self.box_motion:]
+            place = box[..., -BOX_PLACE:]
             place = torch.cat([torch.zeros_like(place[:, :-1]), place[:, -1:]], dim=1)
-            box = torch.cat([box[..., :self.box_motion], place], dim=2)
+            box = torch.cat([box[..., :-BOX_PLACE], place], dim=2)
         return box.unsqueeze(2)
 
     def _encode_scene(self, scene, scene_id):
