@@ -8,6 +8,8 @@ import shutil
 import subprocess
 import sys
 import tarfile
+import threading
+import time
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -334,11 +336,10 @@ def test_parallel_parsing_gives_the_same_tracks(sample_folder):
         load_jaad(sample_folder, n_jobs=0)
 
 
-@pytest.mark.parametrize("load, cores, forks", [(0.2, 2, True), (1.6, 2, False),
-                                                (0.0, 1, False)])
-def test_default_n_jobs_forks_only_onto_idle_cores(monkeypatch, load, cores, forks):
+@pytest.mark.parametrize("busy, cores, forks", [(0, 2, True), (2, 2, False), (0, 1, False)])
+def test_default_n_jobs_forks_only_onto_idle_cores(monkeypatch, busy, cores, forks):
     forked = []
-    monkeypatch.setattr(_parallel.os, "getloadavg", lambda: (load, load, load))
+    monkeypatch.setattr(_parallel, "busy_elsewhere", lambda: busy)
     monkeypatch.setattr(_parallel, "cpu_count", lambda: cores)
     monkeypatch.setattr(_parallel, "_forked", lambda *args: forked.append(args) or iter(()))
     out = list(_parallel.parallel_map(divmod, [("a", (7, 2))]))
@@ -348,6 +349,53 @@ def test_default_n_jobs_forks_only_onto_idle_cores(monkeypatch, load, cores, for
         forked.clear()
         assert list(_parallel.parallel_map(divmod, [("a", (7, 2))])) == [("a", (3, 1))]
         assert not forked
+
+
+@pytest.mark.skipif(not Path("/proc/loadavg").exists(), reason="reads Linux's /proc")
+def test_busy_elsewhere_counts_a_busy_process_not_this_ones_threads():
+    spinning = threading.Event()
+
+    def spin():  # a busy thread of this process, which busy_elsewhere subtracts
+        while not spinning.is_set():
+            pass
+
+    thread = threading.Thread(target=spin)
+    thread.start()
+    try:
+        time.sleep(0.05)
+        assert _parallel._running_threads() >= 2
+    finally:
+        spinning.set()
+        thread.join()
+    child = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.3)
+        assert _parallel.busy_elsewhere() >= 1
+    finally:
+        child.kill()
+        child.wait()
+
+
+def test_busy_elsewhere_falls_back_on_the_load_average(monkeypatch):
+    def no_proc():
+        raise OSError("no /proc")
+
+    monkeypatch.setattr(_parallel, "_runnable", no_proc)
+    monkeypatch.setattr(_parallel.os, "getloadavg", lambda: (1.5, 1.0, 1.0))
+    assert _parallel.busy_elsewhere() == 1.5
+    assert _parallel.idle_cores() == max(1, _parallel.cpu_count() - 2)
+
+
+def test_names_list_a_folder_and_a_zip_without_reading_them(tmp_path, sample_folder):
+    folder = _archive.AnnotationFiles(sample_folder, _jaad.KINDS, "JAAD")
+    names = [name for name, _ in folder.files()]
+    assert folder.names() == names and len(names) > 5
+    archive = tmp_path / "jaad.zip"
+    with zipfile.ZipFile(archive, "w") as z:
+        for name in names:
+            z.write(sample_folder / name, f"JAAD/{name}")
+    assert _archive.AnnotationFiles(archive, _jaad.KINDS, "JAAD").names() == names
+    assert _archive.AnnotationFiles(SAMPLE_PATH, _jaad.KINDS, "JAAD").names() is None
 
 
 def test_malformed_small_file_names_it(tmp_path, sample_folder):

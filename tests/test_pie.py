@@ -9,7 +9,7 @@ import pytest
 from _pie_files import (OBD_MISSING, PEDESTRIANS, VIDEOS, box_at, obd_at, value_at,
                         write_pie)
 from vrufeat.datasets import EGO, load_pie
-from vrufeat.datasets import _pie
+from vrufeat.datasets import _parallel, _pie
 from vrufeat.windows import SlidingWindow
 
 ACTION = {"standing": 0, "walking": 1}
@@ -135,6 +135,19 @@ def test_cache_and_parallel_parsing_give_the_same_tracks(pie_root, tracks, monke
     assert first == tracks and len(list(tmp_path.rglob("output.pkl"))) == 1
     monkeypatch.setattr(_pie, "_parse", lambda *args: pytest.fail("parsed a cached copy"))
     assert load_pie(pie_root) == tracks
+
+
+@pytest.mark.parametrize("zipped", [False, True])
+def test_a_few_videos_parse_in_this_process_by_default(tmp_path, monkeypatch, zipped):
+    root = write_pie(tmp_path, zipped=zipped)
+    assert _pie._Source(root).n_videos() == len(VIDEOS)
+    forked = []
+    monkeypatch.setattr(_parallel, "idle_cores", lambda: 2)
+    monkeypatch.setattr(_parallel, "_forked", lambda func, tasks, n_jobs: forked.append(
+        n_jobs) or ((key, func(*args)) for key, args in tasks))
+    one = load_pie(root, cache=False)
+    assert not forked
+    assert load_pie(root, cache=False, n_jobs=2) == one and forked == [2]  # asked for
 
 
 def test_gaps_interpolate_fills_outside_frames(pie_root):

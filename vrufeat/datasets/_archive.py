@@ -71,6 +71,19 @@ class AnnotationFiles:
             h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
         return h.hexdigest()
 
+    def names(self):
+        """The paths (relative to the data set root) of the files :meth:`files` yields, from
+        a folder's listing or a zip's directory; None for a tar, whose names are known only
+        once it is read."""
+        if self.root is not None:
+            return [name for name, _ in self._folder_files(read=False)]
+        if zipfile.is_zipfile(self.path):
+            with zipfile.ZipFile(self.path) as archive:
+                names = [None if info.is_dir() else self._relative(info.filename)
+                         for info in archive.infolist()]
+            return [name for name in names if name is not None]
+        return None
+
     def files(self):
         """Yield ``(path relative to the data set root, bytes)`` of every file read."""
         if self.root is not None:
@@ -87,14 +100,15 @@ class AnnotationFiles:
             parts = parts[1:]
         return "/".join(parts) if parts and parts[-1].endswith(self.suffixes) else None
 
-    def _folder_files(self):
+    def _folder_files(self, read=True):
         for kind in self.folders:
             folder = self.root / kind
             if not folder.is_dir():
                 continue
             for file in sorted(folder.rglob("*")):
                 if file.is_file() and file.suffix in self.suffixes:
-                    yield file.relative_to(self.root).as_posix(), file.read_bytes()
+                    yield (file.relative_to(self.root).as_posix(),
+                           file.read_bytes() if read else None)
 
     def _zip_files(self):
         try:

@@ -10,7 +10,7 @@ from pathlib import Path
 from .._sklearn import Interval, StrOptions, validate_params
 from ._archive import AnnotationFiles
 from ._cache import cached_parse
-from ._jaad_join import TRACK_LABELS, join
+from ._jaad_join import TRACK_LABELS, Join
 from ._jaad_xml import READERS
 from ._parallel import parallel_map
 from ._posefiles import attach_jaad_poses
@@ -84,7 +84,8 @@ def load_jaad(path, subset="all", split=None, split_type="default", cache=True,
         Worker processes that parse the XML while the archive is
         decompressed (at most 4; forked, or those of a
         :func:`joblib.parallel_config` context's backend). None: one per idle
-        core (the cores less the load average; on one, this process parses),
+        core (the cores less those other processes keep busy, see
+        ``_parallel.busy_elsewhere``; on one, this process parses),
         unless a :func:`joblib.parallel_config` context sets ``n_jobs`` or
         another backend; -1 uses every core. Unused when the cache answers.
     poses : str or path-like, default=None
@@ -207,8 +208,7 @@ def fetch_jaad(data_home=None):
 
 def _parse(source, n_jobs):
     """Read and parse every file of ``source``, then join them."""
-    stores = {kind: {} for kind in KINDS}
-    splits = {}
+    join, splits = Join(), {}
 
     def tasks():
         for name, data in source.files():
@@ -219,11 +219,12 @@ def _parse(source, n_jobs):
                     splits.setdefault(split_type, {})[file[:-4]] = data.decode().split()
                 continue
             video = re.match(r"(video_\d+)", rest)
-            if video is not None and kind in stores:
+            if video is not None and kind in KINDS:
                 yield (kind, video.group(1)), (READERS[kind], name, data)
 
     for (kind, video), parsed in parallel_map(read_with_fallback, tasks(), n_jobs):
-        stores[kind][video] = parsed
-    if not stores["annotations"]:
+        join.add(kind, video, parsed)
+    data = join.result(splits)
+    if not data["videos"]:
         raise FileNotFoundError(f"no annotations/video_*.xml files in {source.path}")
-    return join(*(stores[kind] for kind in KINDS), splits)
+    return data

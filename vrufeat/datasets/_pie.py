@@ -102,7 +102,9 @@ def load_pie(path, split=None, cache=True, gaps="split", n_jobs=None):
         and context and NaN ``ego`` in the gaps.
     n_jobs : int or None, default=None
         Processes parsing the videos, as in :func:`load_jaad`: None one per
-        idle core (at most 4), -1 every core. Unused when the cache answers.
+        idle core (at most 4), and from folders or zip files at most one per
+        4 videos (fewer parse faster in this process); -1 every core. Unused
+        when the cache answers.
 
     Returns
     -------
@@ -201,6 +203,18 @@ class _Source:
             h.update(part.digest().encode())
         return h.hexdigest()
 
+    def n_videos(self):
+        """The number of annotation files, where it is known before reading (folders and zip
+        files); None for a tar archive."""
+        count = 0
+        for part in self.parts:
+            names = part.names()
+            if names is None:
+                return None
+            count += sum(1 for name in names
+                         if (m := _FILE.match(name)) and m.group(1) == "annotations")
+        return count
+
     def files(self):
         """Yield ``(kind, (set_id, video), name for messages, bytes)`` of every video file."""
         for part in self.parts:
@@ -237,7 +251,8 @@ def _parse(source, n_jobs):
             raise FileNotFoundError(f"{name} has no {kind} file: expected {kind}/{key[0]}/"
                                     f"{key[1]}{KINDS[kind]} in {source.path}")
 
-    parsed = sorted((result for _, result in parallel_map(_parse_video, tasks(), n_jobs)),
+    parsed = sorted((result for _, result in parallel_map(_parse_video, tasks(), n_jobs,
+                                                          source.n_videos())),
                     key=lambda p: p["video_id"])
     if not parsed:
         raise FileNotFoundError(f"no annotations/<set>/video_*_annt.xml files in {source.path}")

@@ -82,7 +82,7 @@ class Track:
         n = len(self.frames)
         if n == 0:
             raise ValueError(f"track {self.key}: a track needs at least one frame")
-        if n > 1 and np.any(np.diff(self.frames) != 1):
+        if n > 1 and (self.frames[1:] - self.frames[:-1] != 1).any():
             raise ValueError(
                 f"track {self.key}: frames must be consecutive; split or "
                 "interpolate tracks with gaps first")
@@ -213,7 +213,7 @@ def _array(value, dtype, shape, name, key):
     arr = np.asarray(value, dtype=dtype)
     if arr.shape != shape:
         raise ValueError(f"track {key}: {name} must have shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"track {key}: {name} contains NaN or inf")
     return arr
 
