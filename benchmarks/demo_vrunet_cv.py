@@ -4,17 +4,19 @@
 (``estimators.demo.demo_vrunet``) were chosen here instead, by grouped 3-fold
 cross-validation over the train videos only (groups: the windows' videos), at the
 demo's windows (behaviour pedestrians, 30 observed frames, horizon 30, stride 5) and
-epochs (30), with two seeds. Beside them: the demo's baselines (pooled boxes with
+epochs (30), with two seeds (five where said below). Beside them: the demo's baselines (pooled boxes with
 gradient boosting for gait and crossing, ``GaitClassifier`` for gait,
 ``ConstantVelocity`` for the trajectory), the demo's three earlier VRUNet settings,
 and logistic regression on the temporal statistics of VRUNet's own box features
 (what ``box_stats`` feeds its heads: how much of each task a linear read-out of them
-gets). Boosting and the last two VRUNet settings are also scored over 4 folds, whose
-models train on about 3/4 of the videos instead of 2/3. Run::
+gets). The demo's settings, and the same with crossing weighted 4 and batches of 16
+(the best on crossing of the settings tried), run five seeds. Boosting and the third
+and current VRUNet settings are also scored over 4 folds, whose models train on about
+3/4 of the videos instead of 2/3. Run::
 
     python -m benchmarks.demo_vrunet_cv [--quick]
 
-(about 12 to 18 minutes on 2 shared cores: GaitClassifier's fits take half of it).
+(about 20 minutes on 2 shared cores).
 """
 
 import numpy as np
@@ -39,6 +41,9 @@ CLASS_TASKS = ("gait", "crossing")
 EPOCHS = 30
 #: Seeds of the networks: their spread is as large as the settings' differences.
 SEEDS = (0, 1)
+#: The demo's settings and the crossing-weighted ones get more seeds: their crossing APs
+#: differ from boosting's by less than the spread over seeds.
+MORE_SEEDS = (0, 1, 2, 3, 4)
 GBM = "pooled boxes + gradient boosting"
 RESNET = "GaitClassifier (ResNet-10)"
 LINEAR = "logistic regression on pooled VRUNet box features"
@@ -69,10 +74,13 @@ def _second_vrunet(seed):
 
 
 THIRD = "VRUNet (third demo: no box_shape, every frame's place, heads 128)"
+CROSSING_WEIGHTED = "VRUNet (demo settings, crossing weight 4, batch 16)"
 VRUNETS = {"VRUNet (first demo: box + context, balanced)": _first_vrunet,
            "VRUNet (second demo: width 64, plateau, no box_stats)": _second_vrunet,
            THIRD: _third_vrunet,
-           DEMO: lambda seed: demo_vrunet(EPOCHS, seed)}
+           DEMO: lambda seed: demo_vrunet(EPOCHS, seed),
+           CROSSING_WEIGHTED: lambda seed: demo_vrunet(EPOCHS, seed).set_params(
+               batch_size=16, task_weights={"crossing": 4.0})}
 #: Folds of the second, smaller CV (more train videos per fold) and its models.
 MORE_FOLDS = 4
 MORE_FOLDS_MODELS = ((GBM, (0,)), (THIRD, SEEDS), (DEMO, SEEDS))
@@ -153,11 +161,13 @@ def record(quick, run):
         load_sample(subset="beh", split="train"))
     n_videos = len(np.unique(windows.groups))
     runs = [(GBM, (0,)), (RESNET, SEEDS), (LINEAR, (0,)), (CV, (0,)),
-            *((name, SEEDS) for name in VRUNETS)]
-    rows, means, on_hard = _cross_validate(windows, 3, runs, quick)
+            *((name, MORE_SEEDS if name in (DEMO, CROSSING_WEIGHTED) else SEEDS)
+              for name in VRUNETS)]
+    rows, means, on_hard, per_seed = _cross_validate(windows, 3, runs, quick)
     if quick:
         return
-    more_rows, more_means, _ = _cross_validate(windows, MORE_FOLDS, MORE_FOLDS_MODELS, quick)
+    more_rows, more_means, _, _ = _cross_validate(windows, MORE_FOLDS, MORE_FOLDS_MODELS,
+                                                  quick)
     write_results(NAME, {"folds": 3, "windows": len(windows), "videos": int(n_videos),
                          "rows": rows, f"rows_{MORE_FOLDS}_folds": more_rows})
     parts, lost = _verdict(means)
@@ -171,7 +181,16 @@ def record(quick, run):
         "that fold, where a linear read-out of the same box statistics fails too."
         if "gait AP" in lost else "")
     crossing_reason = (
-        f" Over {MORE_FOLDS} folds (each model trained on about {MORE_FOLDS - 1}/{MORE_FOLDS} "
+        " Crossing is not won on these inputs by any setting tried: the demo VRUNet's "
+        "crossing AP (mean over the folds) is " + _seed_range(per_seed[DEMO, "crossing"])
+        + f" over seeds {MORE_SEEDS}, against boosting's {means[GBM, 'crossing']:.3f} "
+        "(deterministic); of about 50 settings tried (task weights, dropout, widths, "
+        "epochs, learning rates, batch sizes, trajectory weights), the best on crossing, "
+        "crossing weight 4 with batch 16, is " + _seed_range(
+            per_seed[CROSSING_WEIGHTED, "crossing"]) + " (gait "
+        + f"{means[CROSSING_WEIGHTED, 'gait']:.3f}): with 11 training videos per fold, "
+        "the seed moves crossing AP as much as the settings do."
+        + f" Over {MORE_FOLDS} folds (each model trained on about {MORE_FOLDS - 1}/{MORE_FOLDS} "
         "of the videos, second table) crossing AP "
         "and gait AP are " + ", ".join(
             f"{more_means[name, 'crossing']:.3f} and {more_means[name, 'gait']:.3f} for {name}"
@@ -182,7 +201,7 @@ def record(quick, run):
         f"({len(windows)} windows, stride 5, 30 epochs; every model reads the same "
         "windows' boxes and nothing else): mean ± std (min-max) over folds and seeds of "
         "gait and crossing AP and the 1 s trajectory MSE (px^2); networks with seeds "
-        f"{SEEDS}. The demo's VRUNet settings were chosen from such runs "
+        f"{SEEDS} or {MORE_SEEDS}. The demo's VRUNet settings were chosen from such runs "
         f"(`estimators.demo.demo_vrunet`). {summary}: " + "; ".join(parts) + "."
         + gait_reason + crossing_reason + "\n\n"
         + markdown_table(rows, ["model", "seeds", *CLASS_TASKS, "mse_1.0"])
@@ -191,16 +210,17 @@ def record(quick, run):
 
 
 def _cross_validate(windows, n_folds, runs, quick):
-    """Rows of the table, means per ``(model, key)`` and gait AP on the hard fold, of the
-    ``(model, seeds)`` of ``runs`` over ``n_folds`` grouped folds."""
+    """Rows of the table, means per ``(model, key)``, gait AP on the hard fold and the
+    means over the folds per seed (per ``(model, key)``), of the ``(model, seeds)`` of
+    ``runs`` over ``n_folds`` grouped folds."""
     folds = list(GroupKFold(n_folds).split(np.zeros(len(windows)), groups=windows.groups))
     # The fold whose held-out videos include video_0001 (see the gait note below).
     hard = next(i for i, (_, b) in enumerate(folds) if "video_0001" in windows.groups[b])
-    rows, means, on_hard = [], {}, {}
+    rows, means, on_hard, per_seed = [], {}, {}, {}
     for name, seeds in runs:
+        seeds_run = seeds[:1 if quick else None]
         per_fold = [_score_fold(name, windows[a], windows[b], seed)
-                    for seed in seeds[:1 if quick else None]
-                    for a, b in folds[:1 if quick else None]]
+                    for seed in seeds_run for a, b in folds[:1 if quick else None]]
         if "gait" in per_fold[0] and not quick:
             on_hard[name] = float(np.mean([f["gait"] for f in per_fold[hard::len(folds)]]))
         row = {"model": name, "seeds": ", ".join(map(str, seeds))}
@@ -209,9 +229,15 @@ def _cross_validate(windows, n_folds, runs, quick):
             row[key] = _spread(values, ".0f" if key == "mse_1.0" else ".3f")
             if values:
                 means[name, key] = float(np.mean(values))
+                per_seed[name, key] = np.reshape(values, (len(seeds_run), -1)).mean(axis=1)
         rows.append(row)
         print(row, flush=True)
-    return rows, means, on_hard
+    return rows, means, on_hard, per_seed
+
+
+def _seed_range(values):
+    """``mean (min-max)`` of the per-seed values."""
+    return f"{np.mean(values):.3f} ({min(values):.3f}-{max(values):.3f})"
 
 
 if __name__ == "__main__":
