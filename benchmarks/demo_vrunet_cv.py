@@ -4,15 +4,15 @@
 (``estimators.demo.demo_vrunet``) were chosen here instead, by grouped 3-fold
 cross-validation over the train videos only (groups: the windows' videos), at the
 demo's windows (behaviour pedestrians, 30 observed frames, horizon 30, stride 5) and
-epochs (30), with two seeds (five where said below). Beside them: the demo's baselines (pooled boxes with
-gradient boosting for gait and crossing, ``GaitClassifier`` for gait,
-``ConstantVelocity`` for the trajectory), the demo's three earlier VRUNet settings,
-and logistic regression on the temporal statistics of VRUNet's own box features
-(what ``box_stats`` feeds its heads: how much of each task a linear read-out of them
-gets). The demo's settings, and the same with crossing weighted 4 and batches of 16
-(the best on crossing of the settings tried), run five seeds. Boosting and the third
-and current VRUNet settings are also scored over 4 folds, whose models train on about
-3/4 of the videos instead of 2/3. Run::
+epochs (30), with two seeds (five where said below). Beside them: the demo's
+baselines (pooled boxes with gradient boosting for gait and crossing,
+``GaitClassifier`` for gait, ``ConstantVelocity`` for the trajectory), the demo's
+three earlier VRUNet settings, and logistic regression on the temporal statistics of
+VRUNet's own box features (what ``box_stats`` feeds its heads: how much of each task a
+linear read-out of them gets). The demo's settings, and the same with crossing
+weighted 4 and batches of 16 (the best on crossing of the settings tried), run five
+seeds. Boosting and the third and current VRUNet settings are also scored over 4
+folds, whose models train on about 3/4 of the videos instead of 2/3. Run::
 
     python -m benchmarks.demo_vrunet_cv [--quick]
 
