@@ -207,7 +207,7 @@ def fetch_jaad(data_home=None):
 
 
 def _parse(source, n_jobs):
-    """Read and parse every file of ``source``, then join them."""
+    """Read and parse every file of ``source``, joining them as they come (:class:`Join`)."""
     join, splits = Join(), {}
 
     def tasks():

@@ -42,8 +42,8 @@ class Join:
         """Take the result ``parsed`` of the reader of ``kind`` for ``video``."""
         if kind == "annotations":
             self._videos[video] = _Video(video, parsed)
-            for kind, parsed in self._early.pop(video, {}).items():
-                self._videos[video].add(kind, parsed)
+            for early_kind, early in self._early.pop(video, {}).items():
+                self._videos[video].add(early_kind, early)
         elif kind in ("annotations_appearance", "annotations_attributes"):
             if video in self._videos:
                 self._videos[video].add(kind, parsed)
