@@ -1,6 +1,7 @@
 """Tests of the JAAD loader against an independent count of the annotations."""
 
 import collections
+import copy
 import io
 import lzma
 import os
@@ -19,7 +20,7 @@ import pytest
 from joblib import parallel_config
 
 from vrufeat.datasets import fetch_jaad, load_jaad, load_sample
-from vrufeat.datasets import _archive, _jaad, _jaad_xml, _parallel, _xml
+from vrufeat.datasets import _archive, _jaad, _jaad_join, _jaad_xml, _parallel, _xml
 from vrufeat.datasets._sample import SAMPLE_PATH
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -396,6 +397,28 @@ def test_names_list_a_folder_and_a_zip_without_reading_them(tmp_path, sample_fol
             z.write(sample_folder / name, f"JAAD/{name}")
     assert _archive.AnnotationFiles(archive, _jaad.KINDS, "JAAD").names() == names
     assert _archive.AnnotationFiles(SAMPLE_PATH, _jaad.KINDS, "JAAD").names() is None
+
+
+def test_join_takes_the_files_in_any_order(sample_folder):
+    parsed = []
+    for name, data in _archive.AnnotationFiles(sample_folder, _jaad.KINDS, "JAAD").files():
+        kind, _, rest = name.partition("/")
+        parsed.append((kind, rest[:10], _xml.read_with_fallback(_jaad_xml.READERS[kind],
+                                                               name, data)))
+    results = []
+    for order in (parsed, parsed[::-1]):
+        join = _jaad_join.Join()
+        for kind, video, result in order:
+            join.add(kind, video, copy.deepcopy(result))
+        results.append(join.result({}))
+    assert [r["ped_id"] for r in results[0]["tracks"]] == [
+        r["ped_id"] for r in results[1]["tracks"]]
+    for a, b in zip(results[0]["tracks"], results[1]["tracks"]):
+        assert a["attributes"] == b["attributes"]
+        for group in ("labels", "context"):
+            assert all(np.array_equal(a[group][k], b[group][k]) for k in a[group]
+                       if a[group][k] is not None)
+    assert any(r["labels"]["orientation"] is not None for r in results[1]["tracks"])
 
 
 def test_malformed_small_file_names_it(tmp_path, sample_folder):
