@@ -180,16 +180,19 @@ def record(quick, run):
         + " (mean over seeds): most of the networks' shortfall and spread on gait is "
         "that fold, where a linear read-out of the same box statistics fails too."
         if "gait AP" in lost else "")
+    ours, weighted = per_seed[DEMO, "crossing"], per_seed[CROSSING_WEIGHTED, "crossing"]
+    boosting = means[GBM, "crossing"]
     crossing_reason = (
         " Crossing is not won on these inputs by any setting tried: the demo VRUNet's "
-        "crossing AP (mean over the folds) is " + _seed_range(per_seed[DEMO, "crossing"])
-        + f" over seeds {MORE_SEEDS}, against boosting's {means[GBM, 'crossing']:.3f} "
-        "(deterministic); of about 50 settings tried (task weights, dropout, widths, "
-        "epochs, learning rates, batch sizes, trajectory weights), the best on crossing, "
-        "crossing weight 4 with batch 16, is " + _seed_range(
-            per_seed[CROSSING_WEIGHTED, "crossing"]) + " (gait "
-        + f"{means[CROSSING_WEIGHTED, 'gait']:.3f}): with 11 training videos per fold, "
-        "the seed moves crossing AP as much as the settings do."
+        f"crossing AP (mean over the folds) is {_seed_range(ours)} over seeds "
+        f"{MORE_SEEDS}, {np.sum(ours > boosting)} of them above boosting's "
+        f"{boosting:.3f} (deterministic); of about 50 settings tried (task weights, "
+        "dropout, widths, epochs, learning rates, batch sizes, trajectory weights), the "
+        f"best on crossing, crossing weight 4 with batch 16, is {_seed_range(weighted)} "
+        f"at gait AP {means[CROSSING_WEIGHTED, 'gait']:.3f}, {np.sum(weighted > boosting)} "
+        f"of its {len(weighted)} seeds above boosting: with about "
+        f"{round(n_videos * 2 / 3)} training videos per fold, no setting is reliably "
+        "above boosting on crossing."
         + f" Over {MORE_FOLDS} folds (each model trained on about {MORE_FOLDS - 1}/{MORE_FOLDS} "
         "of the videos, second table) crossing AP "
         "and gait AP are " + ", ".join(
