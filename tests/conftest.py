@@ -1,4 +1,5 @@
-"""Shared fixtures: the JAAD archive (skipped where absent, failing in CI), a private cache."""
+"""Shared fixtures: the JAAD archive (skipped where absent, failing in CI), a private cache,
+the sample clip's recorded HOG detections."""
 
 import os
 from pathlib import Path
@@ -57,3 +58,9 @@ def jaad_all(jaad_path):
     from vrufeat.datasets import load_jaad
 
     return load_jaad(jaad_path)
+
+
+@pytest.fixture(scope="session")
+def hog_detections():
+    """OpenCV 4.14's HOG people detector (``HOGDetector()``) on the sample clip, a det.txt."""
+    return ROOT / "tests" / "data" / "vtest_clip_hog_det.txt"

@@ -1,5 +1,4 @@
 import pickle
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -8,16 +7,14 @@ import pytest
 from vrufeat.datasets import load_sample_video
 from vrufeat.video import HOGDetector, read_frames, read_mot_detections
 
-#: OpenCV 4.14's HOG people detector (``HOGDetector()``) on the sample clip, in det.txt form.
-HOG_DETECTIONS = Path(__file__).parent / "data" / "vtest_clip_hog_det.txt"
 pytestmark = pytest.mark.skipif(not hasattr(cv2, "HOGDescriptor"),
                                 reason=f"OpenCV {cv2.__version__} has no HOGDescriptor")
 
 
 @pytest.fixture(scope="module")
-def person():
+def person(hog_detections):
     """A person of the sample clip in a crop: 73x145 pixels, about 30x90 of them the person."""
-    (x1, y1, x2, y2) = read_mot_detections(HOG_DETECTIONS)[0][0][0].astype(int)
+    (x1, y1, x2, y2) = read_mot_detections(hog_detections)[0][0][0].astype(int)
     clip = load_sample_video()
     _, image = next(read_frames(clip))
     return image[y1:y2, x1:x2]

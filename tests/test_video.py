@@ -2,7 +2,6 @@
 
 import pickle
 import sys
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -13,8 +12,6 @@ from vrufeat.video import (ByteTracker, HOGDetector, MediaPipePose, MOTDetection
                            read_frames, read_mot_detections, track_video, video_info)
 from vrufeat.video._pose import square_crops
 
-#: OpenCV 4.14's HOG people detector (``HOGDetector()``) on the sample clip, in det.txt form.
-HOG_DETECTIONS = Path(__file__).parent / "data" / "vtest_clip_hog_det.txt"
 CLIP, SAMPLE_DETECTIONS_PATH = load_sample_video(return_detections=True)
 L_SHOULDER, R_SHOULDER, L_HIP, R_HIP, L_ANKLE, R_ANKLE = 5, 6, 11, 12, 15, 16
 
@@ -106,14 +103,14 @@ def test_read_frames_matches_opencv():
     assert video_info(CLIP) == {"n_frames": 40, "fps": 10.0, "image_size": (768, 576)}
 
 
-def test_hog_detector_finds_the_recorded_hog_detections():
+def test_hog_detector_finds_the_recorded_hog_detections(hog_detections):
     if not hasattr(cv2, "HOGDescriptor"):
         with pytest.raises(ImportError, match=r'vrufeat\[video\]'):
             HOGDetector().detect(np.zeros((128, 64, 3), np.uint8))
         pytest.skip(f"OpenCV {cv2.__version__} has no HOGDescriptor")
     _, image = next(read_frames(CLIP))
     boxes, scores = HOGDetector().detect(image)
-    expected, expected_scores = read_mot_detections(HOG_DETECTIONS)[0]
+    expected, expected_scores = read_mot_detections(hog_detections)[0]
     np.testing.assert_allclose(np.sort(boxes, axis=0), np.sort(expected, axis=0), atol=1)
     np.testing.assert_allclose(np.sort(scores), np.sort(expected_scores), atol=1e-3)
 
